@@ -37,6 +37,7 @@ import typer
 
 from lepes_dyn.errors import clip, show_path
 
+from .blas import one_blas_thread
 from .common import (
     GearOpt,
     MotorOpt,
@@ -101,6 +102,7 @@ def _method(given: bool, opts) -> str:
 
 
 @guarded
+@one_blas_thread
 def main(
     input: Annotated[
         Path, typer.Argument(metavar="INPUT", help="Trajectory: CSV, or OpenSim .mot/.sto.", show_default=False)
