@@ -340,14 +340,33 @@ formatting (the slowest stage of a long run: about twice the solver's time) over
 the next chunks. A third thread hashes and writes the formatted chunks in their order."""
 
 
-def _csv_chunk(k: int, table: Mapping):  # -> io.BytesIO
-    """Chunk k as CSV bytes in a buffer (the header with the first), after the finite check."""
-    import io
+class _Pieces:
+    """The bytes polars writes, kept as the pieces it wrote them in (a few of ~10 MB per chunk): no
+    growing buffer, so no copy of the text on the way and no chunk-sized block mapped and unmapped
+    (a 33 MB buffer is above glibc's largest mmap threshold: every chunk faulted its pages in again)."""
 
+    def __init__(self) -> None:
+        self.parts: list[bytes] = []
+
+    def write(self, data: bytes) -> int:
+        self.parts.append(data)
+        return len(data)
+
+    def flush(self) -> None:
+        """Nothing to flush (polars calls it)."""
+
+
+def _csv_chunk(k: int, table: Mapping) -> _Pieces:
+    """Chunk k as CSV bytes (the header with the first), after the finite check."""
     check_finite(table)
-    buf = io.BytesIO()
-    table_frame(table).write_csv(buf, include_header=k == 0)
-    return buf
+    out = _Pieces()
+    table_frame(table).write_csv(out, include_header=k == 0)
+    return out
+
+
+def _write_pieces(fh: HashingWriter, chunk) -> None:
+    for part in chunk.result().parts:
+        fh.write(part)
 
 
 def _stream_csv(tables: Iterable[Mapping], fh: HashingWriter) -> None:
@@ -362,7 +381,7 @@ def _stream_csv(tables: Iterable[Mapping], fh: HashingWriter) -> None:
         in_flight: deque = deque()
         for k, table in enumerate(tables):
             chunk = formatters.submit(_csv_chunk, k, table)
-            in_flight.append(sink.submit(lambda c=chunk: fh.write(c.result().getbuffer())))  # no copy of the text
+            in_flight.append(sink.submit(_write_pieces, fh, chunk))
             while len(in_flight) > FORMAT_THREADS:
                 in_flight.popleft().result()
         while in_flight:
