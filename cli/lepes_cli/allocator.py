@@ -1,6 +1,13 @@
-"""The C allocator of a long ``lepes id`` run's process (docs/perf.md, "Second pass")."""
+"""The allocators of a long ``lepes id`` run's process, glibc's and polars' (docs/perf.md)."""
 
 from __future__ import annotations
+
+import os
+import sys
+
+POLARS_MALLOC_CONF = "dirty_decay_ms:500,muzzy_decay_ms:0"
+"""jemalloc settings of polars' allocator in a long run: freed pages go back to the system after
+0.5 s, not jemalloc's default 10 s."""
 
 
 def keep_freed_memory() -> None:
@@ -9,6 +16,7 @@ def keep_freed_memory() -> None:
     faults (~0.5 s of system time at 1e6 samples). This command's process only; not glibc: no effect."""
     from lepes_dyn.glibc_malloc import M_ARENA_MAX, M_MMAP_THRESHOLD, M_TRIM_THRESHOLD, mallopt
 
+    polars_returns_memory()
     set_option = mallopt()
     if set_option is None:
         return
@@ -17,3 +25,12 @@ def keep_freed_memory() -> None:
     # One arena for every thread. The writer's formatting threads would otherwise each get an arena
     # of their own, and each would keep up to the trim threshold of freed chunks (+120 MB at 1e5).
     set_option(M_ARENA_MAX, 1)
+
+
+def polars_returns_memory() -> None:
+    """Have polars' own allocator (jemalloc, read from ``_RJEM_MALLOC_CONF`` when polars loads) return
+    freed pages after 0.5 s instead of 10 s. Each chunk's frame and CSV text are freed on polars'
+    threads; kept for 10 s they made a 1e6-sample run's peak memory vary by 250 MB from run to run
+    (0.98-1.23 GB). Left alone when polars is already loaded or the variable is set."""
+    if "polars" not in sys.modules:
+        os.environ.setdefault("_RJEM_MALLOC_CONF", POLARS_MALLOC_CONF)
