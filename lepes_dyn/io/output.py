@@ -35,7 +35,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -47,6 +47,7 @@ from ..safe_input import sha256_of
 from .output_checks import HashingWriter, check_finite
 from .outset import OutputSet
 from .rounding import DIGITS, round_significant  # noqa: F401  (DIGITS: the output's digits, importable here)
+from .table_text import stream_csv, table_frame
 
 if TYPE_CHECKING:
     from ..dynamics.inverse_dynamics import IDResult
@@ -149,32 +150,6 @@ def _motor_columns(cols: dict, motor: MotorSide, tau: np.ndarray) -> None:
             cols[f"{prefix}_{joint}"] = getattr(motor, attr)[joint]
     for joint in MOTORED_JOINTS:
         cols[f"elec_power_{joint}"] = motor.elec_power[joint]
-
-
-def _is_text(col: object) -> bool:
-    if isinstance(col, np.ndarray):
-        return col.dtype.kind in "OUS"
-    return isinstance(col, (list, tuple)) and len(col) > 0 and isinstance(col[0], str)
-
-
-def table_frame(table: Mapping[str, np.ndarray | Sequence[str]], *, rounded: bool = True):  # -> polars.DataFrame
-    """The table as a polars DataFrame: text columns as strings, numbers as float64 (rounded to
-    ``DIGITS`` when ``rounded``); NaN and empty strings become nulls (empty cells).
-
-    Raises:
-        TypeError: a column that is neither text nor numbers.
-    """
-    import polars as pl
-
-    series = []
-    for name, col in table.items():
-        if _is_text(col):
-            s = pl.Series(name, list(col), dtype=pl.String)
-            series.append(pl.when(s == "").then(None).otherwise(s).alias(name) if (s == "").any() else s)
-        else:
-            arr = np.asarray(col, dtype=float)
-            series.append(pl.Series(name, round_significant(arr) if rounded else arr, nan_to_null=True))
-    return pl.select(series) if any(isinstance(s, pl.Expr) for s in series) else pl.DataFrame(series)
 
 
 def csv_text(table: Mapping[str, np.ndarray | Sequence[str]]) -> str:
@@ -283,6 +258,7 @@ def write_streamed(
     gathered on the way) becomes the sidecar, with the table's sha256. The set is committed by its
     ``with`` block, so a failure on the way leaves no output. A Parquet file is written once all
     tables are in (its columns are held in memory). ``path`` ``-`` streams the CSV to standard output.
+    ``meta()`` runs on a thread of its own once the last table is taken, while the writer finishes.
 
     Args:
         path: The table (``-``: standard output). tables: Its chunks. meta: Builds the sidecar's content.
@@ -314,78 +290,35 @@ def write_streamed(
 
             pl.concat(frames, rechunk=False).write_parquet(fh)
         else:
-            _stream_csv(tables, fh)
+            stream_csv(tables, fh)
         fh.flush()
         return fh.sha.hexdigest()
 
-    if stdout:
-        import sys
+    with ThreadPoolExecutor(1) as side_thread:
+        started: list = []
+        if side is not None:  # the sidecar's content is built while the last chunks are formatted and written
+            tables = _then(tables, lambda: started.append(side_thread.submit(meta)))
+        if stdout:
+            import sys
 
-        digest = stream(sys.stdout.buffer)
-    else:
-        found: list[str] = []
-        outs.write_with(path, lambda p: found.append(_write_file(p, stream)))
-        digest = found[0]
-    if side is None:
-        return None
+            digest = stream(sys.stdout.buffer)
+        else:
+            found: list[str] = []
+            outs.write_with(path, lambda p: found.append(_write_file(p, stream)))
+            digest = found[0]
+        if side is None:
+            return None
+        content = started[0].result() if started else meta()
     outputs = {"csv": {"path": str(path), "sha256": digest}}
-    meta_text = json.dumps(_jsonable({**meta(), "outputs": outputs}), indent=2, allow_nan=False) + "\n"
+    meta_text = json.dumps(_jsonable({**content, "outputs": outputs}), indent=2, allow_nan=False) + "\n"
     outs.write_text(side, meta_text)
     return side
 
 
-FORMAT_THREADS = 2
-"""Threads that round and format CSV chunks: numpy and polars release the GIL, so on two cores the
-formatting (the slowest stage of a long run: about twice the solver's time) overlaps the solver of
-the next chunks. A third thread hashes and writes the formatted chunks in their order."""
-
-
-class _Pieces:
-    """The bytes polars writes, kept as the pieces it wrote them in (a few of ~10 MB per chunk): no
-    growing buffer, so no copy of the text on the way and no chunk-sized block mapped and unmapped
-    (a 33 MB buffer is above glibc's largest mmap threshold: every chunk faulted its pages in again)."""
-
-    def __init__(self) -> None:
-        self.parts: list[bytes] = []
-
-    def write(self, data: bytes) -> int:
-        self.parts.append(data)
-        return len(data)
-
-    def flush(self) -> None:
-        """Nothing to flush (polars calls it)."""
-
-
-def _csv_chunk(k: int, table: Mapping) -> _Pieces:
-    """Chunk k as CSV bytes (the header with the first), after the finite check."""
-    check_finite(table)
-    out = _Pieces()
-    table_frame(table).write_csv(out, include_header=k == 0)
-    return out
-
-
-def _write_pieces(fh: HashingWriter, chunk) -> None:
-    for part in chunk.result().parts:
-        fh.write(part)
-
-
-def _stream_csv(tables: Iterable[Mapping], fh: HashingWriter) -> None:
-    """Write the tables to fh as one CSV, formatted on :data:`FORMAT_THREADS` threads, written in order.
-
-    At most ``FORMAT_THREADS + 1`` chunks are in flight, so memory stays bounded; an error in any chunk
-    (e.g. a non-finite value) is raised here, after which nothing more is written.
-    """
-    from collections import deque
-
-    with ThreadPoolExecutor(FORMAT_THREADS) as formatters, ThreadPoolExecutor(1) as sink:
-        in_flight: deque = deque()
-        for k, table in enumerate(tables):
-            chunk = formatters.submit(_csv_chunk, k, table)
-            in_flight.append(sink.submit(_write_pieces, fh, chunk))
-            while len(in_flight) > FORMAT_THREADS:
-                in_flight.popleft().result()
-        while in_flight:
-            in_flight.popleft().result()
+def _then(tables: Iterable[Mapping], after: Callable[[], None]) -> Iterator[Mapping]:
+    """The tables, then ``after()`` once the last has been taken (the totals the sidecar reports are complete)."""
+    yield from tables
+    after()
 
 
 def _write_file(path: str, stream: Callable) -> str:

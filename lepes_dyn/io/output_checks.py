@@ -6,6 +6,8 @@ Kept beside :mod:`.output` so that the writer reads as the data's path, not as i
 from __future__ import annotations
 
 import hashlib
+import os
+import stat
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -13,7 +15,8 @@ import numpy as np
 from ..errors import InternalError
 
 
-def _is_text(col: object) -> bool:  # as output._is_text: a column of strings is not checked
+def is_text(col: object) -> bool:
+    """A column of strings (a numpy text array, or a non-empty list or tuple of str)."""
     if isinstance(col, np.ndarray):
         return col.dtype.kind in "OUS"
     return isinstance(col, (list, tuple)) and len(col) > 0 and isinstance(col[0], str)
@@ -38,7 +41,7 @@ def check_finite(table: Mapping[str, np.ndarray | Sequence[str]]) -> None:
         for s in {s for s in set(status) if str(s).startswith("infeasible")}:
             infeasible |= named == s
     for name, col in table.items():
-        if name in ("phase", "status") or _is_text(col):
+        if name in ("phase", "status") or is_text(col):
             continue
         x = np.asarray(col, dtype=float)
         bad = ~np.isfinite(x)
@@ -51,15 +54,40 @@ def check_finite(table: Mapping[str, np.ndarray | Sequence[str]]) -> None:
             raise InternalError(f"column {name}, sample {k}: {x[k]} is not a finite number (a failure of lepes)")
 
 
+WRITEBACK_BYTES = 128 << 20
+"""Bytes written between two :meth:`HashingWriter.write_back` calls that reach the disk [B]."""
+
+
 class HashingWriter:
     """A binary file that also hashes what is written (the sidecar records the table's sha256)."""
 
     def __init__(self, fh) -> None:
         self.fh, self.sha = fh, hashlib.sha256()
+        self._unsynced = 0
 
     def write(self, data: bytes) -> int:
         self.sha.update(data)
+        self._unsynced += len(data)
         return self.fh.write(data)
+
+    def write_back(self) -> None:
+        """Put what was written so far on the disk (fdatasync) once :data:`WRITEBACK_BYTES` have gathered.
+
+        The output set fsyncs the finished file before it renames it into place; a gigabyte left to
+        that one call kept the run waiting 0.7-0.9 s at its end. Called by the writer's own thread
+        between chunks, the disk's work overlaps the solver's. A stream (a pipe, stdout) is skipped.
+        """
+        if self._unsynced < WRITEBACK_BYTES:
+            return
+        self._unsynced = 0
+        try:
+            fd = self.fh.fileno()
+        except (AttributeError, OSError, ValueError):  # not a file (e.g. a buffer)
+            return
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return
+        self.fh.flush()
+        os.fdatasync(fd)
 
     def flush(self) -> None:
         self.fh.flush()
