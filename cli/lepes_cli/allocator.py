@@ -5,9 +5,11 @@ from __future__ import annotations
 import os
 import sys
 
-POLARS_MALLOC_CONF = "dirty_decay_ms:500,muzzy_decay_ms:0"
-"""jemalloc settings of polars' allocator in a long run: freed pages go back to the system after
-0.5 s, not jemalloc's default 10 s."""
+POLARS_MALLOC_CONF = "muzzy_decay_ms:0"
+"""jemalloc setting of polars' allocator in a long run (polars adds it after its own
+``dirty_decay_ms:500,muzzy_decay_ms:1000``): unused pages are returned at once (MADV_DONTNEED) instead
+of first lazily (MADV_FREE, "muzzy"), which Linux takes back only under memory pressure, so they
+still counted in the process's resident memory for a second."""
 
 
 def keep_freed_memory() -> None:
@@ -29,8 +31,8 @@ def keep_freed_memory() -> None:
 
 def polars_returns_memory() -> None:
     """Have polars' own allocator (jemalloc, read from ``_RJEM_MALLOC_CONF`` when polars loads) return
-    freed pages after 0.5 s instead of 10 s. Each chunk's frame and CSV text are freed on polars'
-    threads; kept for 10 s they made a 1e6-sample run's peak memory vary by 250 MB from run to run
-    (0.98-1.23 GB). Left alone when polars is already loaded or the variable is set."""
+    freed pages at once (:data:`POLARS_MALLOC_CONF`). Each chunk's frame and CSV text are freed on
+    polars' threads; left muzzy, they made a 1e6-sample run's peak memory vary by 250 MB from run to
+    run (0.98-1.23 GB; 0.98-1.05 with it). Left alone when polars is already loaded or the variable is set."""
     if "polars" not in sys.modules:
         os.environ.setdefault("_RJEM_MALLOC_CONF", POLARS_MALLOC_CONF)
