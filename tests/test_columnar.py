@@ -181,8 +181,22 @@ def test_rebuild_base_matches_the_per_sample_path(lepes_model, gait, rng):
 def test_round_significant_is_format_10g(rng):
     x = rng.standard_normal(20000) * 10.0 ** rng.integers(-30, 30, 20000)
     x[:9] = [0.0, -0.0, np.nan, np.inf, -np.inf, 5e-324, 1e300, 12345678905.0, 0.5]
+    # the edges of the one-power-of-ten path (0 <= k <= 22 decimal places) and either side of them
+    x[9:17] = [1e-13, 9.99999999949e-14, 9999999999.4, 1e10, -1e-13, 2.5, -1.5, 0.12345678905]
     want = np.array([float(format(v, ".10g")) for v in x])
-    assert np.array_equal(round_significant(x), want, equal_nan=True)
+    got = round_significant(x)
+    assert np.array_equal(got, want, equal_nan=True)
+    assert np.array_equal(np.signbit(got), np.signbit(want))  # -0.0 stays -0.0
+
+
+def test_round_significant_decides_ties_as_format_does(rng):
+    """Decimals of 11 digits ending in 5 (e.g. 0.12345678905): x 10^k, rounded once, lands exactly on the
+    half, and only the exact binary value says which way it goes (format's answer, either way)."""
+    mantissa = rng.integers(10**9, 10**10, 5000) * 10 + 5
+    x = np.array([float(f"{m}e{p}") for m, p in zip(mantissa, rng.integers(-30, 30, 5000), strict=True)])
+    want = np.array([float(format(v, ".10g")) for v in x])
+    assert np.array_equal(round_significant(x), want)
+    assert np.array_equal(round_significant(-x), -want)
 
 
 def test_csv_reads_back_within_its_printed_digits(rng):

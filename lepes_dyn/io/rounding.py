@@ -16,28 +16,67 @@ _LOG10_2 = 78913  # floor(E log10(2)) = (E * 78913) >> 18 for |E| <= 1650
 
 
 def round_significant(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
-    """``x`` rounded to ``digits`` significant decimal digits (the double nearest to that decimal).
+    """``x`` rounded to ``digits`` significant decimal digits (the double nearest to that decimal), exactly
+    as ``format(x, ".10g")`` rounds. Zeros (with their sign) and non-finite values are left alone.
 
-    The integer mantissa m = round(x 10^k) is exact, and m / 10^k (or m * 10^-k) is correctly
-    rounded when the power of ten is exact (|k| <= 22), so the shortest repr of the result is the
-    rounded decimal itself; the few values that need a larger power (below ~1e-13) go through
-    ``format(x, ".10g")``. Zeros and non-finite values are left alone.
+    The common case in few passes over the data: a value with 0 <= k <= 22 decimal places to scale by
+    (1e-13 <= |x| < 1e10 at 10 digits) is scaled by one exact power of ten; the output's numbers are
+    nearly all there. The rest (zeros, NaN, infinities, subnormals, magnitudes beyond) go through
+    :func:`_round_general`. The decimal exponent comes from the binary one (the float's bits): for x in
+    [2^E, 2^(E+1)), floor(log10 |x|) is floor(E log10 2) or one more, which one comparison with an exact
+    power table decides.
 
-    The decimal exponent comes from the binary one (the float's bits): for x in [2^E, 2^(E+1)),
-    floor(log10 |x|) is floor(E log10 2) or one more, which one comparison with an exact power
-    table decides. With one of A = 10^k, B = 10^-k equal to 1, ``round(x A / B) / A * B`` does the
-    one correctly rounded scaling either way (a product or quotient by 1 is exact).
+    Why it is exact: m = round(x 10^k) is an integer below 2^53 and 10^k is exact, so m / 10^k is the
+    double nearest the decimal m 10^-k. Only the product x 10^k is rounded on the way, and rounding is
+    monotonic, so it can move the exact product across a half-integer only onto it: where the rounded
+    product is exactly n + 1/2, ``format`` (which rounds the exact binary value) decides instead.
     """
     shape = np.shape(x)
     x = np.ascontiguousarray(x, dtype=float).reshape(-1)
+    e = x.view(np.int64) >> 52
+    e &= 0x7FF  # the biased binary exponent
+    e -= 1023
+    e *= _LOG10_2
+    e >>= 18  # floor(E log10 2)
+    e += np.abs(x) >= _POW10[e + (1 + _POW_BIAS)]  # the decimal exponent
+    np.subtract(digits - 1, e, out=e)  # decimal places k
+    other = (e < 0) | (e > 22)
+    e[other] = 0
+    scale = _EXACT10[e]
+    scaled = x * scale
+    out = np.round(scaled)
+    tie = _ties(scaled, out) & ~other
+    out /= scale
+    if other.any():
+        out[other] = _round_general(x[other], digits)
+    if tie.any():
+        out[tie] = _by_format(x[tie], digits)
+    return out.reshape(shape)
+
+
+def _ties(scaled: np.ndarray, rounded: np.ndarray) -> np.ndarray:
+    """Where the rounded product x 10^k is exactly half-way between two integers (overwrites ``scaled``)."""
+    with np.errstate(invalid="ignore"):  # inf - inf: NaN, not a tie
+        scaled -= rounded
+    return np.abs(scaled, out=scaled) == 0.5
+
+
+def _by_format(x: np.ndarray, digits: int) -> np.ndarray:
+    return np.array([float(format(float(v), f".{digits}g")) for v in x])
+
+
+def _round_general(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
+    """:func:`round_significant` for any doubles: one of A = 10^k, B = 10^-k equal to 1 (|k| <= 22), so
+    ``round(x A / B) / A * B`` does the one correctly rounded scaling either way; values that need a
+    larger power (below ~1e-13 or from 1e32 at 10 digits) go through ``format``."""
     biased = x.view(np.int64) >> 52
-    biased &= 0x7FF  # the biased binary exponent: 0 for zeros and subnormals, 2047 for inf and NaN
+    biased &= 0x7FF  # 0 for zeros and subnormals, 2047 for inf and NaN
     e = biased - 1023
     e *= _LOG10_2
     e >>= 18
     mag = np.abs(x)
     e += mag >= _POW10[e + (1 + _POW_BIAS)]
-    k = (digits - 1) - e  # decimal places
+    k = (digits - 1) - e
     kk = np.clip(k, -22, 22)
     exact = kk == k
     exact &= (biased - 1).view(np.uint64) < 2046  # normal numbers: biased exponent 1..2046
@@ -45,13 +84,14 @@ def round_significant(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
     scale_up = _EXACT10[np.maximum(kk, 0)]
     np.negative(kk, out=kk)
     scale_down = _EXACT10[np.maximum(kk, 0, out=kk)]
-    out = x * scale_up
-    out /= scale_down
-    np.round(out, out=out)
+    scaled = x * scale_up
+    scaled /= scale_down
+    out = np.round(scaled)
+    exact &= ~_ties(scaled, out)
     out /= scale_up
     out *= scale_down
     if not exact.all():
         np.copyto(out, x, where=~exact)
-        for i in np.flatnonzero(~exact & (mag > 0) & (biased < 2047)):
-            out[i] = float(format(float(x[i]), f".{digits}g"))
-    return out.reshape(shape)
+        by_format = ~exact & (mag > 0) & (biased < 2047)
+        out[by_format] = _by_format(x[by_format], digits)
+    return out
