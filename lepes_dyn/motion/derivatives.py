@@ -5,7 +5,8 @@ Interpolating (default): a quintic B-spline through every sample
 polynomials up to degree 5 exactly and its second derivative is C3, so accelerations
 do not show the kinks of a cubic's piecewise-linear second derivative.
 ``periodic=True`` uses periodic end conditions for one gait cycle, closed (the last sample
-repeats the first, one period later) or open (uniform samples, the period's end left out).
+repeats the first, one period later) or open (uniform samples, the period's end left out): scipy's
+``bc_type="periodic"`` spline, solved for all columns at once (:mod:`.periodic_spline`).
 Smoothing (``smooth=lam``): the cubic smoothing spline of
 ``scipy.interpolate.make_smoothing_spline``, minimising sum (y_i - f(t_i))^2 + lam * integral
 f''(t)^2 dt, so lam is in s^3 whatever the unit of y; ``smooth="gcv"`` lets scipy choose lam
@@ -21,6 +22,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline, make_smoothing_spline
 
 from ..errors import InputError
+from .periodic_spline import MIN_PERIOD, periodic_quintic
 
 MIN_SAMPLES = 6  # a quintic spline needs k + 1 points
 CLOSED_TOL = 1e-6  # |y[-1] - y[0]| treated as a closed cycle [unit of y]
@@ -111,7 +113,11 @@ def differentiate(
     t_eval = t
     if periodic:
         t, Y, slope = _close_cycle(t, Y, trend, names)
-        fit = make_interp_spline(t, Y, k=5, bc_type="periodic", axis=0)
+        fit = (
+            periodic_quintic(t, Y)  # scipy's spline, solved once for every column
+            if len(t) - 1 >= MIN_PERIOD
+            else make_interp_spline(t, Y, k=5, bc_type="periodic", axis=0)
+        )
     elif smooth is None:
         fit = make_interp_spline(t, Y, k=5, axis=0)
     elif smooth == "gcv":  # GCV picks lam per signal
