@@ -15,24 +15,22 @@ bounded and results do not depend on the chunk size. :func:`run_id` is both in o
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..conventions import JOINTS
 from ..errors import ContactViolationError, InputError
 from ..io.opensim import read_kinematics
 from ..io.trajectory import Trajectory, read_csv
 from ..model.build import LepesModel
-from ..motion.base_motion import base_rates, check_contacts, rebuild_base
 from ..motion.contact_frames import phase_codes
-from ..motion.derivatives import differentiate
-from ..motion.filters import DEFAULT_CUTOFF_HZ, lowpass
+from ..motion.filters import DEFAULT_CUTOFF_HZ
 from ..sizing.ratings import ratings_of_run
 from .id_options import DEFAULT_CONTACT_TOL, DISTRIBUTIONS, IDOptions
 from .id_planar import limit_warnings
 from .id_planar import loaded_phase as _loaded_phase
+from .id_state import motion_state, share_arrays
 
 __all__ = ["DEFAULT_CONTACT_TOL", "DISTRIBUTIONS", "IDOptions", "IDRun", "IDState", "prepare", "run_id"]
 
@@ -91,99 +89,6 @@ def _names(phases) -> tuple[str, ...]:
     """Phase names per sample (each distinct phase named once)."""
     distinct, codes = phase_codes(phases)
     return tuple(np.array([p.name for p in distinct], dtype=object)[codes])
-
-
-@dataclass(frozen=True)
-class _State:
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    source: str
-    residual: float = 0.0
-    correction: tuple[float, float] = (0.0, 0.0)
-
-
-def _joint_rates(traj: Trajectory, joints: np.ndarray, opts: IDOptions) -> tuple[np.ndarray, ...]:
-    """Joint angles (smoothed when asked) and rates: from the file where given, else by spline."""
-    if traj.qd is not None and traj.qdd is not None:
-        return joints, traj.qd, traj.qdd
-    names = tuple(traj.columns.get(f"q_{j}", f"q_{j}") for j in JOINTS)
-    d = differentiate(traj.t, joints, periodic=opts.periodic, smooth=opts.smooth, names=names)
-    return d.y, d.yd if traj.qd is None else traj.qd, d.ydd if traj.qdd is None else traj.qdd
-
-
-def _contact_error(pose, traj: Trajectory, tol: float) -> None:
-    """Refuse the first sample whose contact residual exceeds ``tol``."""
-    if pose.residual.max() > tol:
-        k = int(np.argmax(pose.residual > tol))
-        raise InputError(
-            f"contact {pose.worst[k]} residual {pose.residual[k]:.3g} exceeds the contact tolerance {tol:g} "
-            f"(phase {traj.phases[k].name}; the motion does not keep this contact on the ground)",
-            path=traj.path,
-            row=int(traj.rows[k]),
-        )
-
-
-def _state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: float | None) -> _State:
-    """q, v, a (N, 9): filtered angles, their rates, and the base from the file or the contacts."""
-    t, measured = traj.t, opts.distribution == "measured"
-    joints, base, pitch = traj.joints, traj.base, traj.base_pitch
-    if cutoff is not None:
-        joints = lowpass(t, joints, cutoff, what=f"{traj.path} angles")
-        base = None if base is None else lowpass(t, base, cutoff, what=f"{traj.path} base")
-        pitch = None if pitch is None else lowpass(t, pitch, cutoff, what=f"{traj.path} base_pitch")
-    joints, qd, qdd = _joint_rates(traj, joints, opts)
-    if base is None and traj.phases is None:
-        raise InputError(
-            "no base columns (base_x, base_z, base_pitch) and no phase to rebuild the base from the contacts: "
-            "give one of them",
-            path=traj.path,
-        )
-    if base is not None and measured:  # no contacts to follow: the base's rates by spline
-        b = differentiate(
-            t, base, periodic=opts.periodic, smooth=opts.smooth, trend=np.array([True, False, False]),
-            names=("base_x", "base_z", "base_pitch"),
-        )  # fmt: skip
-        return _State(
-            np.column_stack([b.y, joints]), np.column_stack([b.yd, qd]), np.column_stack([b.ydd, qdd]), "file"
-        )
-    pitch_rates = None
-    if base is not None:  # the given pose must keep the contacts; the base rates follow from them
-        # The spline first: its banded system (~250 MB at 1e6 samples) is gone before q and the check exist.
-        p = differentiate(t, base[:, 2], periodic=opts.periodic, names=("base_pitch",))
-        pitch_rates = (p.yd, p.ydd)  # only where a single point contact leaves the pitch free
-        q = np.column_stack([base, joints])
-        pose = check_contacts(lm, q, traj.phases)
-    else:
-        if pitch is not None:
-            p = differentiate(t, pitch, periodic=opts.periodic, smooth=opts.smooth, names=("base_pitch",))
-            pitch, pitch_rates = p.y, (p.yd, p.ydd)
-        pose = rebuild_base(lm, joints, traj.phases, pitch=pitch, path=traj.path, rows=traj.rows)
-        q = np.column_stack([pose.base, joints])
-    _contact_error(pose, traj, opts.contact_tol)
-    rates = base_rates(
-        lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None,
-        pitch_always=base is None, rows=traj.rows, path=traj.path,
-    )  # fmt: skip
-    correction = (float(rates.v_correction.max()), float(rates.a_correction.max()))
-    source = "file" if base is not None else "contacts"
-    return _State(q, rates.v, rates.a, source, float(pose.residual.max()), correction)
-
-
-def _sharing(traj: Trajectory, st: _State) -> Trajectory:
-    """``traj`` with each array that equals its part of q, v, a (unfiltered angles, a given base, rates used
-    as given) replaced by a view of it: one copy of the numbers (~170 MB less at a million samples)."""
-
-    def same(x: np.ndarray | None, y: np.ndarray) -> np.ndarray | None:
-        return y if x is not None and x.shape == y.shape and np.array_equal(x, y) else x
-
-    return replace(
-        traj,
-        joints=same(traj.joints, st.q[:, 3:]),
-        base=same(traj.base, st.q[:, :3]),
-        qd=same(traj.qd, st.v[:, 3:]),
-        qdd=same(traj.qdd, st.a[:, 3:]),
-    )
 
 
 @dataclass(frozen=True)
@@ -266,12 +171,12 @@ def prepare(lm: LepesModel, path: str | Path, opts: IDOptions) -> IDState:
     warnings = limit_warnings(traj, lm, opts)
     cutoff = opts.filter_hz if opts.filter_hz is not None else (DEFAULT_CUTOFF_HZ if measured else None)
     cutoff = cutoff or None  # 0 switches the filter off
-    st = _state(lm, traj, opts, cutoff)
+    st = motion_state(lm, traj, opts, cutoff)
     from .id_trunk import trunk_run
 
     traj, trunk, found = trunk_run(lm, traj, (st.q, st.v, st.a), opts, cutoff)
     warnings += found
-    traj = _sharing(traj, st)
+    traj = share_arrays(traj, st)
     grf = None
     if measured:
         from ..dynamics.measured import balance_warning, vertical_mismatch
