@@ -23,8 +23,10 @@ Per case, measured in this run:
 - ``solver``: ``solve_inverse_dynamics`` (min-torque, contact check on, the batched solver) on the
   very (q, v, a, phases) the pipeline built, in this process, wall and CPU time (process_time).
 
-The machine is shared, so wall time depends on its load; CPU times are the fairer ratio and both
-are reported. Results go to ``bench/results_e2e.json``.
+The goal is in wall time (what a user waits for; the command uses both cores, the solver one), which
+depends on the machine's load: run it on an idle machine (the load average is recorded per case).
+CPU times (user + system of all threads) are reported beside it. Results go to
+``bench/results_e2e.json``.
 """
 
 from __future__ import annotations
@@ -41,7 +43,15 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 CYCLE = 10_000
-GOALS = {"e2e_vs_solver_cpu": 4.0, "per_sample_growth": 1.15, "rss_vs_file": 4.0, "nobase_vs_base": 1.5}
+# The issue's ratio is of time a user waits (its "today about 250x" is 75 s against the solver's 0.3 s):
+# wall time, on an idle machine. CPU time summed over the run's threads is reported beside it.
+GOALS = {
+    "e2e_vs_solver_wall": 4.0,
+    "e2e_vs_solver_cpu (reported)": 4.0,
+    "per_sample_growth": 1.15,
+    "rss_vs_file": 4.0,
+    "nobase_vs_base": 1.5,
+}
 
 
 def write_inputs(folder: Path, sizes: list[int]) -> None:
@@ -150,7 +160,7 @@ def main() -> None:
                     f"{kind:>6} {n:>8} file {row['file_mb']:7.1f} MB | e2e wall {e2e['wall_s']:7.2f} s "
                     f"cpu {e2e['cpu_s']:7.2f} s rss {e2e['peak_rss_mb']:7.0f} MB | "
                     f"solver wall {solver['wall_s']:6.2f} s cpu {solver['cpu_s']:6.2f} s | "
-                    f"cpu ratio {row['e2e_vs_solver_cpu']:5.2f} "
+                    f"wall ratio {row['e2e_vs_solver_wall']:5.2f} cpu ratio {row['e2e_vs_solver_cpu']:5.2f} "
                     f"rss/file {row['rss_vs_file']:5.2f} | load {row['loadavg']:.1f}",
                     flush=True,
                 )
@@ -165,7 +175,7 @@ def main() -> None:
 
 
 def summarise(rows: list[dict]) -> dict:
-    """The goals of issue 15 from the cases of one run (CPU time: the machine is shared)."""
+    """The goals of issue 15 from the cases of one run (wall time, and CPU time beside it)."""
     by = {(r["kind"], r["samples"]): r for r in rows}
     out: dict = {"lines": []}
     for kind in ("base", "nobase"):
@@ -174,7 +184,11 @@ def summarise(rows: list[dict]) -> dict:
             continue
         cpu = {n: r["e2e"]["cpu_s"] for n, r in ((1e6, big), (1e5, mid))}
         growth = (cpu[1e6] / 1e6) / (cpu[1e5] / 1e5)  # per-sample time at 1e6 over that at 1e5
-        entry = {"e2e_vs_solver_cpu": big["e2e_vs_solver_cpu"], "rss_vs_file": big["rss_vs_file"]}
+        entry = {
+            "e2e_vs_solver_wall": big["e2e_vs_solver_wall"],
+            "e2e_vs_solver_cpu": big["e2e_vs_solver_cpu"],
+            "rss_vs_file": big["rss_vs_file"],
+        }
         entry["per_sample_1e5_over_1e6"] = 1 / growth
         if small is not None:  # the 1e4 run's CPU time as the fixed cost (start-up, model, imports)
             fixed = small["e2e"]["cpu_s"]
@@ -183,10 +197,12 @@ def summarise(rows: list[dict]) -> dict:
         out["lines"].append(f"{kind}: " + ", ".join(f"{k} {v:.3f}" for k, v in entry.items()))
     if "base" in out and "nobase" in out:
         b, nb = by[("base", 1_000_000)], by[("nobase", 1_000_000)]
+        out["nobase_vs_base_wall"] = nb["e2e"]["wall_s"] / b["e2e"]["wall_s"]
         out["nobase_vs_base_cpu"] = nb["e2e"]["cpu_s"] / b["e2e"]["cpu_s"]
         out["nobase_vs_base_rss"] = nb["e2e"]["peak_rss_mb"] / b["e2e"]["peak_rss_mb"]
         out["lines"].append(
-            f"nobase/base at 1e6: cpu {out['nobase_vs_base_cpu']:.2f}, peak rss {out['nobase_vs_base_rss']:.2f}"
+            f"nobase/base at 1e6: wall {out['nobase_vs_base_wall']:.2f}, cpu {out['nobase_vs_base_cpu']:.2f}, "
+            f"peak rss {out['nobase_vs_base_rss']:.2f}"
         )
     return out
 
