@@ -38,7 +38,6 @@ import numpy as np
 from ..errors import InputError
 from ..model.build import LepesModel
 from ..model.kinematics_batch import planar_chain, point_kinematics
-from ..sample_blocks import in_blocks
 from .base_pose import check_contacts, rebuild_base
 from .contact_frames import BasePose, BaseRates, contact_points, contact_rows, phase_codes
 from .phases import Phase
@@ -92,11 +91,8 @@ def base_rates(
     da = np.zeros(n)
     distinct, codes = phase_codes(phases)
     given_pitch = pitch_always and pitch_rates is not None
-
-    def rates_chunk(sl: slice) -> int | None:
-        """Rates of the samples ``sl`` in place; the block's first sample whose contacts leave the pitch
-        free when there are no ``pitch_rates`` (then nothing is computed)."""
-        lo = sl.start
+    for lo in range(0, n, RATES_CHUNK):  # local in time: chunks bound the Jacobians' memory
+        sl = slice(lo, min(n, lo + RATES_CHUNK))
         present = np.unique(codes[sl])
         frames = sorted({f for c in present for f, _ in contact_rows(distinct[c])})
         pos = point_kinematics(chain, q[sl], None, frames)
@@ -107,10 +103,15 @@ def base_rates(
             J = np.concatenate([pos[f].jac[idx][:, list(r)] for f, r in spec], axis=1)
             full = np.zeros(len(idx), bool) if given_pitch else _full_rank(J[:, :, :3], distinct[c])
             groups.append((idx, spec, J, full))
-        if pitch_rates is None:
+        if pitch_rates is None:  # the first sample (in time) whose contacts leave the pitch free
             free = [lo + idx[~full][0] for idx, _, _, full in groups if not full.all()]
             if free:
-                return min(free)
+                k = min(free)
+                raise InputError(
+                    f"phase {phases[k].name}: the contacts leave the base pitch rate free; give a base_pitch column",
+                    path=path,
+                    row=int(rows[k]) if rows is not None else None,
+                )
         for idx, spec, J, full in groups:
             for sub, fr in ((full, [0, 1, 2]), (~full, [0, 1])):
                 if sub.any():
@@ -118,17 +119,6 @@ def base_rates(
                     if len(fr) == 2:
                         v[k, 2], a[k, 2] = pitch_rates[0][k], pitch_rates[1][k]
                     _sample_rates(chain, q[k], v, a, dv, da, k, spec, J[sub], fr, project)
-        return None
-
-    # Local in time: blocks bound the Jacobians' memory, and each writes its own rows of v, a, dv, da.
-    free = [k for k in in_blocks(rates_chunk, n, RATES_CHUNK) if k is not None]
-    if free:  # the first sample (in time) whose contacts leave the pitch free
-        k = min(free)
-        raise InputError(
-            f"phase {phases[k].name}: the contacts leave the base pitch rate free; give a base_pitch column",
-            path=path,
-            row=int(rows[k]) if rows is not None else None,
-        )
     return BaseRates(v=v, a=a, v_correction=dv, a_correction=da)
 
 

@@ -31,7 +31,6 @@ from ..errors import InputError
 from ..model.build import LepesModel
 from ..model.kinematics import base_on_flat_foot
 from ..model.kinematics_batch import PlanarChain, planar_chain, point_kinematics
-from ..sample_blocks import in_blocks
 from .contact_frames import BasePose, _anchored, _check, _frames, _membership, contact_points, phase_codes
 
 _POINTS = tuple(f"{s}_{p}" for s in SIDES for p in ("heel", "toe"))
@@ -54,16 +53,14 @@ def _frame_coordinates(chain: PlanarChain, q: np.ndarray) -> tuple[dict, dict, d
     x = {f: np.empty(n) for f in (*_POINTS, *_SOLES)}
     z = {f: np.empty(n) for f in _POINTS}
     pitch = {f: np.empty(n) for f in _SOLES}
-
-    def block(sl: slice) -> None:
+    for lo in range(0, n, KINEMATICS_BLOCK):
+        sl = slice(lo, min(n, lo + KINEMATICS_BLOCK))
         for f, k in point_kinematics(chain, q[sl], None, x, jacobian=False).items():
             x[f][sl] = k.pos[:, 0]
             if f in z:
                 z[f][sl] = k.pos[:, 1]
             else:
                 pitch[f][sl] = k.pitch
-
-    in_blocks(block, n, KINEMATICS_BLOCK)
     return x, z, pitch
 
 
