@@ -35,15 +35,12 @@ def _child(code: str, env: dict[str, str]) -> str:
     return subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, check=True).stdout
 
 
-def test_polars_allocator_settings_only_before_polars_loads_and_never_over_the_users():
+def test_polars_allocator_setting_only_before_polars_loads_and_never_over_the_users():
     show = (
-        "import os; from lepes_cli.allocator import polars_allocator as p; "
+        "import os; from lepes_cli.allocator import polars_returns_memory as p; "
         "{}p(); print(os.environ.get('_RJEM_MALLOC_CONF'))"
     )
     assert _child(show.format(""), {}).strip() == POLARS_MALLOC_CONF
     assert _child(show.format(""), {"_RJEM_MALLOC_CONF": "narenas:2"}).strip() == "narenas:2"
     # Loaded: too late to matter, and the variable is polars' own (it sets its defaults when it loads).
     assert POLARS_MALLOC_CONF not in _child(show.format("import polars; "), {})
-    thp = "from lepes_cli.allocator import polars_allocator as p; import os; p(); print(os.environ.get('POLARS_THP'))"
-    assert _child(thp, {}).strip() == "1"
-    assert _child(thp, {"POLARS_THP": "0"}).strip() == "0"

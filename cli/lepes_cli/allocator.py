@@ -18,7 +18,7 @@ def keep_freed_memory() -> None:
     faults (~0.5 s of system time at 1e6 samples). This command's process only; not glibc: no effect."""
     from lepes_dyn.glibc_malloc import M_ARENA_MAX, M_MMAP_THRESHOLD, M_TRIM_THRESHOLD, mallopt
 
-    polars_allocator()
+    polars_returns_memory()
     set_option = mallopt()
     if set_option is None:
         return
@@ -29,18 +29,10 @@ def keep_freed_memory() -> None:
     set_option(M_ARENA_MAX, 1)
 
 
-def polars_allocator() -> None:
-    """Settings of polars' own allocator (jemalloc), read when polars loads; left alone when polars is
-    already loaded or the user set them.
-
-    - ``_RJEM_MALLOC_CONF`` = :data:`POLARS_MALLOC_CONF`: freed pages go back at once. Each chunk's
-      frame and CSV text are freed on polars' threads; left muzzy, they made a 1e6-sample run's peak
-      memory vary by 250 MB from run to run (0.98-1.23 GB; 0.98-1.05 with it).
-    - ``POLARS_THP=1`` (polars' own switch): transparent huge pages for polars' arrays and CSV text,
-      so a 2 MB page is faulted in where 512 were: 370 000-430 000 page faults at 1e6 samples became
-      140 000 (about 1 s less CPU time in three paired runs, +20 MB peak memory).
-    """
-    if "polars" in sys.modules:
-        return
-    os.environ.setdefault("_RJEM_MALLOC_CONF", POLARS_MALLOC_CONF)
-    os.environ.setdefault("POLARS_THP", "1")
+def polars_returns_memory() -> None:
+    """Have polars' own allocator (jemalloc, read from ``_RJEM_MALLOC_CONF`` when polars loads) return
+    freed pages at once (:data:`POLARS_MALLOC_CONF`). Each chunk's frame and CSV text are freed on
+    polars' threads; left muzzy, they made a 1e6-sample run's peak memory vary by 250 MB from run to
+    run (0.98-1.23 GB; 0.98-1.05 with it). Left alone when polars is already loaded or the variable is set."""
+    if "polars" not in sys.modules:
+        os.environ.setdefault("_RJEM_MALLOC_CONF", POLARS_MALLOC_CONF)
