@@ -22,9 +22,7 @@ def round_significant(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
     The common case in few passes over the data: a value with 0 <= k <= 22 decimal places to scale by
     (1e-13 <= |x| < 1e10 at 10 digits) is scaled by one exact power of ten; the output's numbers are
     nearly all there. The rest (zeros, NaN, infinities, subnormals, magnitudes beyond) go through
-    :func:`_round_general`. The decimal exponent comes from the binary one (the float's bits): for x in
-    [2^E, 2^(E+1)), floor(log10 |x|) is floor(E log10 2) or one more, which one comparison with an exact
-    power table decides.
+    :func:`_round_general`. The decimal exponent comes from the binary one (:func:`_decimal_places`).
 
     Why it is exact: m = round(x 10^k) is an integer below 2^53 and 10^k is exact, so m / 10^k is the
     double nearest the decimal m 10^-k. Only the product x 10^k is rounded on the way, and rounding is
@@ -33,13 +31,7 @@ def round_significant(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
     """
     shape = np.shape(x)
     x = np.ascontiguousarray(x, dtype=float).reshape(-1)
-    e = x.view(np.int64) >> 52
-    e &= 0x7FF  # the biased binary exponent
-    e -= 1023
-    e *= _LOG10_2
-    e >>= 18  # floor(E log10 2)
-    e += np.abs(x) >= _POW10[e + (1 + _POW_BIAS)]  # the decimal exponent
-    np.subtract(digits - 1, e, out=e)  # decimal places k
+    e = _decimal_places(x, digits)
     other = (e < 0) | (e > 22)
     e[other] = 0
     scale = _EXACT10[e]
@@ -52,6 +44,22 @@ def round_significant(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
     if tie.any():
         out[tie] = _by_format(x[tie], digits)
     return out.reshape(shape)
+
+
+def _decimal_places(x: np.ndarray, digits: int) -> np.ndarray:
+    """Per value, the decimal places k that leave ``digits`` significant digits: digits - 1 - floor(log10 |x|).
+
+    floor(log10 |x|) from the binary exponent E (the float's bits): for x in [2^E, 2^(E+1)) it is
+    floor(E log10 2) or one more, which one comparison with an exact power table decides. Meaningless
+    (but defined) for zeros, subnormals and non-finite values, which the callers treat apart.
+    """
+    e = x.view(np.int64) >> 52
+    e &= 0x7FF  # the biased binary exponent
+    e -= 1023
+    e *= _LOG10_2
+    e >>= 18  # floor(E log10 2)
+    e += np.abs(x) >= _POW10[e + (1 + _POW_BIAS)]  # the decimal exponent
+    return np.subtract(digits - 1, e, out=e)
 
 
 def _ties(scaled: np.ndarray, rounded: np.ndarray) -> np.ndarray:
@@ -71,12 +79,7 @@ def _round_general(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
     larger power (below ~1e-13 or from 1e32 at 10 digits) go through ``format``."""
     biased = x.view(np.int64) >> 52
     biased &= 0x7FF  # 0 for zeros and subnormals, 2047 for inf and NaN
-    e = biased - 1023
-    e *= _LOG10_2
-    e >>= 18
-    mag = np.abs(x)
-    e += mag >= _POW10[e + (1 + _POW_BIAS)]
-    k = (digits - 1) - e
+    k = _decimal_places(x, digits)
     kk = np.clip(k, -22, 22)
     exact = kk == k
     exact &= (biased - 1).view(np.uint64) < 2046  # normal numbers: biased exponent 1..2046
@@ -92,6 +95,6 @@ def _round_general(x: np.ndarray, digits: int = DIGITS) -> np.ndarray:
     out *= scale_down
     if not exact.all():
         np.copyto(out, x, where=~exact)
-        by_format = ~exact & (mag > 0) & (biased < 2047)
+        by_format = ~exact & (x != 0) & (biased < 2047)
         out[by_format] = _by_format(x[by_format], digits)
     return out
