@@ -18,7 +18,6 @@ def keep_freed_memory() -> None:
     faults (~0.5 s of system time at 1e6 samples). This command's process only; not glibc: no effect."""
     from lepes_dyn.glibc_malloc import M_ARENA_MAX, M_MMAP_THRESHOLD, M_TRIM_THRESHOLD, mallopt
 
-    polars_returns_memory()
     set_option = mallopt()
     if set_option is None:
         return

@@ -273,9 +273,10 @@ def _model(params):
     """The run's model, built once the allocator is set for a long run (:mod:`.allocator`)."""
     from lepes_dyn.model.build import build_model
 
-    from .allocator import keep_freed_memory
+    from .allocator import keep_freed_memory, polars_returns_memory
 
     keep_freed_memory()
+    polars_returns_memory()
     return build_model(params)
 
 
