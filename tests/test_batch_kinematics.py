@@ -46,6 +46,22 @@ def test_point_kinematics_match_pinocchio(waist_axis, rng):
             np.testing.assert_allclose(kin[name].drift[i], drift, rtol=0, atol=1e-12)
 
 
+def test_jacobians_of_named_frames_only(lepes_model, rng):
+    """jacobian=<frames>: those frames get the Jacobian of jacobian=True, the others none, and every
+    position is that of the call without Jacobians (one chain pass serves both kinds of frame)."""
+    chain = planar_chain(lepes_model.model)
+    Q = rng.uniform(-1.2, 1.2, (25, 9))
+    full = point_kinematics(chain, Q, None, FRAMES)
+    bare = point_kinematics(chain, Q, None, FRAMES, jacobian=False)
+    some = point_kinematics(chain, Q, None, FRAMES, jacobian=FRAMES[::2])
+    for k, name in enumerate(FRAMES):
+        assert np.array_equal(some[name].pos, bare[name].pos) and np.array_equal(some[name].pitch, bare[name].pitch)
+        if k % 2:
+            assert some[name].jac is None
+        else:
+            np.testing.assert_allclose(some[name].jac, full[name].jac, rtol=0, atol=0)
+
+
 def test_drift_is_second_derivative_along_a_path(lepes_model, rng):
     """J a + drift equals the finite-difference second derivative of the point's position."""
     chain = planar_chain(lepes_model.model)

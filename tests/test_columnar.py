@@ -149,6 +149,30 @@ def test_check_contacts_and_base_rates_match_the_per_sample_path(lepes_model, ga
             assert_close(getattr(x, name), getattr(y, name), atol=1e-12, rtol=1e-12, what=name)
 
 
+@pytest.mark.parametrize("chunk", [37, 1 << 14])
+def test_contact_check_riding_on_base_rates_is_the_per_sample_check(lepes_model, gait, rng, monkeypatch, chunk):
+    """The coordinates base_rates records on its way give the per-sample path's residuals and labels, also
+    where a contact's stretch spans chunks (37 samples: the anchor is read from an earlier chunk); the rates
+    are those of base_rates without the record, bit for bit."""
+    from lepes_dyn.motion.base_pose import coordinate_residuals, frame_coordinates
+    from lepes_dyn.motion.phases import PhaseSequence
+
+    monkeypatch.setattr(bm, "RATES_CHUNK", chunk)
+    q = gait.q + rng.normal(0.0, 1e-4, gait.q.shape)
+    distinct = list(dict.fromkeys(gait.phases))
+    coded = PhaseSequence(distinct, np.array([distinct.index(p) for p in gait.phases], dtype=np.uint8))
+    expected = ref.check_contacts(lepes_model, q, gait.phases)
+    pr = (gait.v[:, 2], gait.a[:, 2])
+    for phases in (gait.phases, coded):
+        coords = frame_coordinates(len(q))
+        x = bm.base_rates(lepes_model, q, gait.v[:, 3:], gait.a[:, 3:], phases, pitch_rates=pr, coordinates=coords)
+        residual, worst = coordinate_residuals(coords, phases)
+        assert_close(residual, expected.residual, atol=1e-12, what="contact residuals")
+        assert worst == expected.worst
+        y = bm.base_rates(lepes_model, q, gait.v[:, 3:], gait.a[:, 3:], phases, pitch_rates=pr)
+        assert np.array_equal(x.v, y.v) and np.array_equal(x.a, y.a)
+
+
 def test_base_rates_on_straight_legs_take_the_svd(lepes_model):
     """Both feet flat, legs straight: the Gram matrix of the projection is singular (the per-sample
     path's pinv handles it); the vectorised path must fall back to the same SVD."""

@@ -19,7 +19,7 @@ change here; :func:`planar_chain` refuses a model that is not planar about y.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,7 +164,12 @@ def _jacobian(chain: PlanarChain, path: list[int], fx, fz, px: dict, pz: dict) -
 
 
 def point_kinematics(
-    chain: PlanarChain, Q: np.ndarray, V: np.ndarray | None, frames: Iterable[str], *, jacobian: bool = True
+    chain: PlanarChain,
+    Q: np.ndarray,
+    V: np.ndarray | None,
+    frames: Iterable[str],
+    *,
+    jacobian: bool | Collection[str] = True,
 ) -> dict[str, PointKinematics]:
     """Positions, Jacobians and drifts of ``frames`` for all samples at once.
 
@@ -173,7 +178,9 @@ def point_kinematics(
         Q: (N, nq) configurations [m, rad].
         V: (N, nv) velocities [m/s, rad/s], or None to skip the drift.
         frames: Frame names (see ``chain.frames``).
-        jacobian: Also the Jacobians (N x 3 x nv floats per frame; False where only positions are needed).
+        jacobian: Also the Jacobians (N x 3 x nv floats per frame): True for every frame, False for none
+            (only positions needed), or the names of the frames that need one (the chain's positions are
+            then shared by frames with and without).
 
     Returns:
         Frame name -> :class:`PointKinematics`.
@@ -215,7 +222,8 @@ def point_kinematics(
         fx = px[joint] + dx
         fz = pz[joint] + dz
         path = chain.path(joint) if joint >= 2 else []
-        jac = _jacobian(chain, path, fx, fz, px, pz) if jacobian else None
+        wanted = jacobian if isinstance(jacobian, bool) else name in jacobian
+        jac = _jacobian(chain, path, fx, fz, px, pz) if wanted else None
         drift = None
         if V is not None:
             # Each body b of the chain spins at omega_b and carries the segment from its joint to the

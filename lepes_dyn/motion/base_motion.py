@@ -38,11 +38,19 @@ import numpy as np
 from ..errors import InputError
 from ..model.build import LepesModel
 from ..model.kinematics_batch import planar_chain, point_kinematics
-from .base_pose import check_contacts, rebuild_base
-from .contact_frames import BasePose, BaseRates, contact_points, contact_rows, phase_codes
+from .base_pose import check_contacts, rebuild_base, record_coordinates
+from .contact_frames import BasePose, BaseRates, contact_points, contact_rows, phase_codes, phase_frames
 from .phases import Phase
 
-__all__ = ["BasePose", "BaseRates", "base_rates", "check_contacts", "contact_points", "contact_rows", "rebuild_base"]
+__all__ = [
+    "BasePose",
+    "BaseRates",
+    "base_rates",
+    "check_contacts",
+    "contact_points",
+    "contact_rows",
+    "rebuild_base",
+]
 
 
 def base_rates(
@@ -57,6 +65,7 @@ def base_rates(
     pitch_always: bool = False,
     rows: Sequence[int] | None = None,
     path: str | None = None,
+    coordinates: tuple[dict, dict, dict] | None = None,
 ) -> BaseRates:
     """Base velocity and acceleration from the contacts (see the module docstring).
 
@@ -73,6 +82,9 @@ def base_rates(
             around it), solving only x and z from the contacts.
         project: Project v and a onto the contacts' null space (joint rates that came from a spline).
         rows: File line number per sample; path: the file (both for error messages).
+        coordinates: Records (:func:`.base_pose.frame_coordinates`) to fill, on the way, with each contact
+            frame's coordinates where it is in contact, for the contact check
+            (:func:`.base_pose.coordinate_residuals`): one kinematics pass serves both.
 
     Returns:
         The full v and a (N, 9).
@@ -95,7 +107,12 @@ def base_rates(
         sl = slice(lo, min(n, lo + RATES_CHUNK))
         present = np.unique(codes[sl])
         frames = sorted({f for c in present for f, _ in contact_rows(distinct[c])})
-        pos = point_kinematics(chain, q[sl], None, frames)
+        if coordinates is None:
+            pos = point_kinematics(chain, q[sl], None, frames)
+        else:  # the check's frames too (a flat foot's heel and toe), Jacobians only for the rates' frames
+            seen = sorted({f for c in present for f in phase_frames(distinct[c])}.union(frames))
+            pos = point_kinematics(chain, q[sl], None, seen, jacobian=frames)
+            record_coordinates(coordinates, sl, pos)
         groups = []
         for c in present:
             idx = np.nonzero(codes[sl] == c)[0]

@@ -31,7 +31,7 @@ from ..errors import InputError
 from ..model.build import LepesModel
 from ..model.kinematics import base_on_flat_foot
 from ..model.kinematics_batch import PlanarChain, planar_chain, point_kinematics
-from .contact_frames import BasePose, _anchored, _check, _frames, _membership, contact_points, phase_codes
+from .contact_frames import BasePose, _anchored, _check, _membership, contact_points, phase_codes, phase_frames
 
 _POINTS = tuple(f"{s}_{p}" for s in SIDES for p in ("heel", "toe"))
 _SOLES = tuple(f"{s}_sole" for s in SIDES)
@@ -46,22 +46,41 @@ KINEMATICS_BLOCK = 1 << 16
 """Samples per block of the contact check's kinematics (the chain's intermediate arrays stay in cache)."""
 
 
+CHECKED_FRAMES = (*_POINTS, *_SOLES)
+"""Every frame the contact check reads (x of all, z of the points, the pitch of the soles), in the order
+of its candidates (the first of equal residuals names the sample's worst)."""
+
+
+def frame_coordinates(n: int) -> tuple[dict, dict, dict]:
+    """Empty (x, z, pitch) records of the contact frames for ``n`` samples, for :func:`record_coordinates`."""
+    x = {f: np.zeros(n) for f in CHECKED_FRAMES}
+    z = {f: np.zeros(n) for f in _POINTS}
+    pitch = {f: np.zeros(n) for f in _SOLES}
+    return x, z, pitch
+
+
+def record_coordinates(coords: tuple[dict, dict, dict], sl: slice, kin: dict) -> None:
+    """Write the positions (and soles' pitch) of the frames in ``kin`` (point_kinematics of samples ``sl``)."""
+    x, z, pitch = coords
+    for f, k in kin.items():
+        if f not in x:
+            continue
+        x[f][sl] = k.pos[:, 0]
+        if f in z:
+            z[f][sl] = k.pos[:, 1]
+        else:
+            pitch[f][sl] = k.pitch
+
+
 def _frame_coordinates(chain: PlanarChain, q: np.ndarray) -> tuple[dict, dict, dict]:
     """x of every contact frame, z of the points, world pitch of the soles, (N,) each, computed in blocks
     of samples (each sample on its own)."""
     n = len(q)
-    x = {f: np.empty(n) for f in (*_POINTS, *_SOLES)}
-    z = {f: np.empty(n) for f in _POINTS}
-    pitch = {f: np.empty(n) for f in _SOLES}
+    coords = frame_coordinates(n)
     for lo in range(0, n, KINEMATICS_BLOCK):
         sl = slice(lo, min(n, lo + KINEMATICS_BLOCK))
-        for f, k in point_kinematics(chain, q[sl], None, x, jacobian=False).items():
-            x[f][sl] = k.pos[:, 0]
-            if f in z:
-                z[f][sl] = k.pos[:, 1]
-            else:
-                pitch[f][sl] = k.pitch
-    return x, z, pitch
+        record_coordinates(coords, sl, point_kinematics(chain, q[sl], None, CHECKED_FRAMES, jacobian=False))
+    return coords
 
 
 def residuals(chain: PlanarChain, q: np.ndarray, phases: Sequence, anchor0: dict[str, float] | None = None):
@@ -71,12 +90,19 @@ def residuals(chain: PlanarChain, q: np.ndarray, phases: Sequence, anchor0: dict
         chain: The planar chain. q: (N, 9) configurations. phases: N phases.
         anchor0: Frames anchored before the first sample (rebuild_base puts the world's x = 0 there).
     """
-    n = len(q)
+    if not len(q):
+        return np.zeros(0), ()
+    return coordinate_residuals(_frame_coordinates(chain, q), phases, anchor0)
+
+
+def coordinate_residuals(coords: tuple[dict, dict, dict], phases: Sequence, anchor0: dict[str, float] | None = None):
+    """:func:`residuals` from the frames' coordinates (:func:`frame_coordinates`), which need to hold only
+    the samples where each frame is in contact (those are the only ones read)."""
+    x, z, pitch = coords
+    n = len(phases)
     if not n:
         return np.zeros(0), ()
-    frames = (*_POINTS, *_SOLES)
-    x, z, pitch = _frame_coordinates(chain, q)
-    member = _membership(phases, frames)
+    member = _membership(phases, CHECKED_FRAMES)
     # Candidates in the order the per-sample check lists them (z of points, x of frames, pitch of soles);
     # a running maximum that keeps the first of equal residuals, as max() did.
     worst = np.zeros(n, dtype=np.intp)
@@ -91,7 +117,7 @@ def residuals(chain: PlanarChain, q: np.ndarray, phases: Sequence, anchor0: dict
 
     for p in _POINTS:
         candidate(np.where(member[p], np.abs(z[p]), -1.0), f"{p} z")
-    for f in frames:
+    for f in CHECKED_FRAMES:
         kept, first = _anchored(member[f])
         ref = x[f][first]
         if anchor0 and f in anchor0 and member[f][0]:
@@ -197,7 +223,7 @@ class _Rebuild:
             b = guess.copy()
             b[free] = sol.x
         self.base[k] = b
-        _, _, self.anchors = _check(kin(b, _frames(phase)), phase, anchors)
+        _, _, self.anchors = _check(kin(b, phase_frames(phase)), phase, anchors)
         self.flat_since = {s: self.flat_since.get(s, k) for s in flats}
 
     def run(self, lo: int, hi: int, phase) -> None:

@@ -69,7 +69,7 @@ def contact_rows(phase: Phase) -> list[tuple[str, tuple[int, ...]]]:
     return out
 
 
-def _frames(phase) -> list[str]:
+def phase_frames(phase) -> list[str]:
     return contact_points(phase) + [f"{s}_sole" for s in SIDES if phase.state(s) == "flat"]
 
 
@@ -80,7 +80,7 @@ def _check(pk: dict, phase, anchors: dict[str, float]) -> tuple[float, str, dict
     x where they landed; a point that lands now records its x.
     """
     points = contact_points(phase)
-    frames = _frames(phase)
+    frames = phase_frames(phase)
     checks = [(abs(float(pk[p].pos[0, 1])), f"{p} z") for p in points]
     checks += [(abs(float(pk[p].pos[0, 0]) - anchors[p]), f"{p} x") for p in frames if p in anchors]
     checks += [(abs(float(pk[f].pitch[0])), f"{f} pitch") for f in frames if f.endswith("_sole")]
@@ -108,9 +108,9 @@ def phase_codes(phases: Sequence) -> tuple[list, np.ndarray]:
 
 
 def _membership(phases: Sequence, frames: Sequence[str]) -> dict[str, np.ndarray]:
-    """Frame -> (N,) bool: the frame is in the sample's ``_frames``."""
+    """Frame -> (N,) bool: the frame is in the sample's ``phase_frames``."""
     distinct, codes = phase_codes(phases)
-    sets = [set(_frames(p)) for p in distinct]
+    sets = [set(phase_frames(p)) for p in distinct]
     return {f: np.array([f in fs for fs in sets])[codes] for f in frames}
 
 

@@ -16,7 +16,8 @@ from ..conventions import JOINTS
 from ..errors import InputError
 from ..io.trajectory import Trajectory
 from ..model.build import LepesModel
-from ..motion.base_motion import base_rates, check_contacts, rebuild_base
+from ..motion.base_motion import BasePose, base_rates, rebuild_base
+from ..motion.base_pose import coordinate_residuals, frame_coordinates
 from ..motion.derivatives import Derivatives, differentiate
 from ..motion.filters import lowpass
 from .id_options import IDOptions
@@ -59,6 +60,14 @@ def _contact_error(pose, traj: Trajectory, tol: float) -> None:
         )
 
 
+def _rates(lm: LepesModel, q, qd, qdd, traj: Trajectory, pitch_rates, *, pitch_always: bool, coordinates=None):
+    """The base's rates from the contacts (projected where the joints' rates came from a spline)."""
+    return base_rates(
+        lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None,
+        pitch_always=pitch_always, rows=traj.rows, path=traj.path, coordinates=coordinates,
+    )  # fmt: skip
+
+
 def motion_state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: float | None) -> MotionState:
     """q, v, a (N, 9): filtered angles, their rates, and the base from the file or the contacts."""
     t, measured = traj.t, opts.distribution == "measured"
@@ -82,25 +91,28 @@ def motion_state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: floa
         return MotionState(
             np.column_stack([b.y, joints]), np.column_stack([b.yd, qd]), np.column_stack([b.ydd, qdd]), "file"
         )
-    pitch_rates = None
     if base is not None:  # the given pose must keep the contacts; the base rates follow from them
         # The spline first: its banded system (~250 MB at 1e6 samples) is gone before q and the check exist.
         p = differentiate(t, base[:, 2], periodic=opts.periodic, names=("base_pitch",))
-        pitch_rates = (p.yd, p.ydd)  # only where a single point contact leaves the pitch free
         q = np.column_stack([base, joints])
-        pose = check_contacts(lm, q, traj.phases)
+        # The contact check reads the frames' coordinates base_rates computes anyway (one kinematics pass),
+        # so it runs after: with the pitch's rates given, base_rates raises nothing the check would have.
+        coords = frame_coordinates(len(q))
+        rates = _rates(lm, q, qd, qdd, traj, (p.yd, p.ydd), pitch_always=False, coordinates=coords)
+        residual, worst = coordinate_residuals(coords, traj.phases)
+        pose = BasePose(base=base, residual=residual, worst=worst)
+        del coords
+        _contact_error(pose, traj, opts.contact_tol)
     else:
+        pitch_rates = None
         if pitch is not None:
             if p is None:  # the joints' rates came from the file
                 p = differentiate(t, pitch, periodic=opts.periodic, smooth=opts.smooth, names=("base_pitch",))
             pitch, pitch_rates = p.y, (p.yd, p.ydd)
         pose = rebuild_base(lm, joints, traj.phases, pitch=pitch, path=traj.path, rows=traj.rows)
         q = np.column_stack([pose.base, joints])
-    _contact_error(pose, traj, opts.contact_tol)
-    rates = base_rates(
-        lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None,
-        pitch_always=base is None, rows=traj.rows, path=traj.path,
-    )  # fmt: skip
+        _contact_error(pose, traj, opts.contact_tol)
+        rates = _rates(lm, q, qd, qdd, traj, pitch_rates, pitch_always=True)
     correction = (float(rates.v_correction.max()), float(rates.a_correction.max()))
     source = "file" if base is not None else "contacts"
     return MotionState(q, rates.v, rates.a, source, float(pose.residual.max()), correction)
