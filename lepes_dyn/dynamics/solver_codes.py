@@ -12,7 +12,7 @@ from operator import attrgetter
 
 import numpy as np
 
-from ..motion.phases import ALL_PHASES, Phase
+from ..motion.phases import ALL_PHASES, Phase, PhaseSequence
 from .distribution import BOUND_ATOL
 from .result import as_phases
 from .solver_qp import QP_INFEASIBLE
@@ -51,6 +51,8 @@ def phase_codes(phases: Sequence[Phase | str], n: int) -> np.ndarray:
     """Phase code 4 * left + right (state codes swing 0, heel 1, toe 2, flat 3) per sample."""
     if len(phases) != n:
         as_phases(phases, n)  # raises the per-sample path's InputError
+    if isinstance(phases, PhaseSequence):  # already coded (a file's phases): one lookup per distinct phase
+        return np.array([_PHASE_CODE[p] for p in phases.distinct], dtype=np.intp)[phases.codes]
     # Phase's dataclass __hash__ runs in Python (0.2 us a sample); (l, r) tuples and strings hash in C.
     try:
         return np.fromiter(map(_PAIR_CODE.__getitem__, map(_LR, phases)), dtype=np.intp, count=n)

@@ -30,12 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from ..conventions import BASE_COORDS, JOINTS
-from ..errors import InputError, PhaseError, did_you_mean, show_path
+from ..errors import InputError, did_you_mean, show_path
 from ..model.params import Params
 from ..motion.derivatives import MIN_SAMPLES
 from ..safe_input import regular_file
 from .bounds import LIMITS, RADIAN_LIMIT, check_magnitude, check_other_magnitudes, gap_warning
 from .columnar import read_columns
+from .phase_column import one_phase, parse_phases
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,8 @@ class Trajectory:
     Attributes:
         t: Sample times (N,) [s].
         joints: Joint angles (N, 6) [rad], ``JOINTS`` order.
-        phases: Phase per sample (lepes_dyn.motion.phases.Phase), or None if the file gave none.
+        phases: Phase per sample (lepes_dyn.motion.phases.Phase; a PhaseSequence from a file), or None if
+            the file gave none.
         base: Base pose (N, 3) (base_x [m], base_z [m], base_pitch [rad]), or None.
         base_pitch: Base pitch alone (N,) [rad] when only that was given, else None.
         qd: Joint velocities (N, 6) [rad/s] if given, else None.
@@ -59,7 +61,7 @@ class Trajectory:
 
     t: np.ndarray
     joints: np.ndarray
-    phases: tuple | None
+    phases: Sequence | None
     base: np.ndarray | None
     base_pitch: np.ndarray | None
     qd: np.ndarray | None
@@ -74,42 +76,6 @@ class Trajectory:
     def n(self) -> int:
         """Number of samples."""
         return len(self.t)
-
-
-def parse_phases(texts: Sequence[str], path: str, rows: Sequence[int], column: str = "phase") -> tuple:
-    """Parse one phase text per sample (each distinct text is parsed once).
-
-    Args:
-        texts: The phase cells, stripped (a sequence of str or a polars Series).
-        path: File, for the message. rows: File line number per sample. column: Column name.
-
-    Raises:
-        InputError: naming the file, row and column of the first bad phase.
-    """
-    import polars as pl
-
-    from ..motion.phases import parse_phase
-
-    texts = texts if isinstance(texts, pl.Series) else pl.Series("phase", list(texts), dtype=pl.String)
-    distinct = texts.unique(maintain_order=True)  # in order of first appearance: the first bad one is the first row
-    parsed = []
-    for text in distinct.to_list():
-        try:
-            parsed.append(parse_phase(text))
-        except PhaseError as exc:
-            first = int((texts == text).arg_true()[0])
-            raise InputError(str(exc), path=path, row=int(rows[first]), column=column) from None
-    codes = texts.replace_strict(distinct, pl.Series(range(len(parsed)), dtype=pl.UInt32)).to_numpy()
-    table = np.empty(len(parsed), dtype=object)
-    table[:] = parsed
-    return tuple(table[codes])
-
-
-def one_phase(name: str, n: int) -> tuple:
-    """The same phase for ``n`` samples (raises PhaseError on a bad name)."""
-    from ..motion.phases import parse_phase
-
-    return (parse_phase(name),) * n
 
 
 def _number(text: str, path: str, row: int, column: str) -> float:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..conventions import SIDES
-from .phases import Phase
+from .phases import Phase, PhaseSequence
 
 
 @dataclass(frozen=True)
@@ -94,6 +94,8 @@ def phase_codes(phases: Sequence) -> tuple[list, np.ndarray]:
     A trajectory repeats a few Phase objects: they are told apart by identity first (vectorised),
     then equal ones merged.
     """
+    if isinstance(phases, PhaseSequence):  # already coded (a file's phases)
+        return list(phases.distinct), phases.codes
     n = len(phases)
     if n == 0:
         return [], np.zeros(0, dtype=np.intp)

@@ -17,7 +17,11 @@ not a contact phase (the base would be free) and is refused.
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..errors import PhaseError
 
@@ -91,3 +95,56 @@ ALL_PHASES: tuple[Phase, ...] = tuple(
     Phase(a, b) for a in FOOT_STATES for b in FOOT_STATES if not (a == "swing" and b == "swing")
 )
 """The 15 allowed phases."""
+
+
+class PhaseSequence(Sequence):
+    """One phase per sample, kept as the distinct phases and one small integer code per sample.
+
+    A file of a million samples repeats a handful of phases: this is an immutable sequence of
+    :class:`Phase` (index, slice, iterate, compare with any sequence of phases) whose consumers
+    that see it (:func:`lepes_dyn.motion.contact_frames.phase_codes`, the batched solver) read the
+    codes directly instead of visiting a million Python objects.
+
+    Attributes:
+        distinct: The distinct phases, each once.
+        codes: (N,) index into ``distinct`` per sample (read-only).
+    """
+
+    __slots__ = ("codes", "distinct")
+
+    def __init__(self, distinct: Sequence[Phase], codes: np.ndarray) -> None:
+        distinct = tuple(distinct)
+        if len(set(distinct)) != len(distinct):
+            raise ValueError(f"PhaseSequence: distinct phases repeat: {', '.join(p.name for p in distinct)}")
+        codes = np.asarray(codes)
+        if (
+            codes.ndim != 1
+            or codes.dtype.kind not in "iu"
+            or (len(codes) and not 0 <= codes.min() <= codes.max() < len(distinct))
+        ):
+            raise ValueError(f"PhaseSequence: codes must be a 1-D integer array into {len(distinct)} distinct phases")
+        codes = codes.view()
+        codes.flags.writeable = False
+        self.distinct, self.codes = distinct, codes
+
+    def __len__(self) -> int:
+        return len(self.codes)
+
+    def __getitem__(self, k):  # -> Phase | PhaseSequence
+        if isinstance(k, slice):
+            return PhaseSequence(self.distinct, self.codes[k])
+        return self.distinct[self.codes[k]]
+
+    def __iter__(self) -> Iterator[Phase]:
+        return map(self.distinct.__getitem__, self.codes.tolist())
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence) or isinstance(other, str) or len(other) != len(self):
+            return False
+        return all(map(operator.eq, self, other))
+
+    def __hash__(self) -> int:
+        return hash(tuple(self))
+
+    def __repr__(self) -> str:
+        return f"PhaseSequence({len(self)} samples of {', '.join(p.name for p in self.distinct)})"
