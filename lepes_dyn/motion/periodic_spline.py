@@ -61,21 +61,27 @@ def periodic_quintic(x: np.ndarray, y: np.ndarray):  # -> scipy.interpolate.BSpl
     m = len(x) - 1  # unknowns: one coefficient per sample of the period
     if m < MIN_PERIOD:
         raise ValueError(f"{m} samples per period: periodic_quintic needs at least {MIN_PERIOD}")
-    D = BSpline.design_matrix(x[:-1], t, K).tocsr()
-    D.sort_indices()
-    vals = D.data.reshape(m, -1)
-    j = D.indices.reshape(m, -1) - _HALF
-    j %= m  # coefficient j + _HALF is the same as coefficient j + _HALF + m
+    # extrapolate=True only skips scipy's bounds check (Python's min and max over the samples, 0.16 s at
+    # 1e6): the samples lie in the base interval by construction of the knots.
+    D = BSpline.design_matrix(x[:-1], t, K, extrapolate=True)
+    vals = D.data.reshape(m, K + 1)
+    if not (np.array_equal(D.indices[:: K + 1], np.arange(m)) and not vals[:, K].any()):
+        raise AssertionError("collocation at the knots is not the cyclic band of an odd-degree spline")
     del D
-    rows = np.broadcast_to(np.arange(m)[:, None], j.shape)
-    offset = j - rows
-    band = np.abs(offset) <= _HALF
-    corner = ~band & (vals != 0.0)
-    band &= vals != 0.0
+    # Row i holds B_{i..i+K}(x_i), the last zero at a knot: coefficient i + c is unknown i + c - _HALF
+    # (mod m), on diagonal offset o = c - _HALF; the entries whose column wraps round are the corners.
     ab = np.zeros((2 * _HALF + 1, m))
-    ab[_HALF - offset[band], j[band]] = vals[band]  # solve_banded's layout ab[u + i - j, j]; each (i, j) once
-    ci, cj, cv = rows[corner], j[corner], vals[corner]
-    del vals, j, offset, band
+    ci: list[int] = []
+    cj: list[int] = []
+    cv: list[float] = []
+    for o in range(-_HALF, _HALF + 1):
+        lo, hi = max(0, -o), min(m, m - o)  # rows whose column i + o stays inside
+        ab[_HALF - o, lo + o : hi + o] = vals[lo:hi, o + _HALF]  # solve_banded's layout ab[u + i - j, j]
+        wraps = [*range(lo), *range(hi, m)]  # at most _HALF rows at either end
+        ci += wraps
+        cj += [(i + o) % m for i in wraps]
+        cv += [vals[i, o + _HALF] for i in wraps]
+    del vals
     wrapped = np.unique(np.concatenate([ci, cj]))  # the few rows and columns the corners touch
     U = np.zeros((m, len(wrapped)))
     U[wrapped, np.arange(len(wrapped))] = 1.0
