@@ -55,12 +55,17 @@ def check_ratings(
         return RatingReport({}, [])  # the wearer alone: no motors to check
     opts = opts or Options()
     keep = np.all([np.isfinite(x[j]) for x in (qd, qdd, tau_actuator) for j in MOTORED_JOINTS], axis=0)
-    tk = np.asarray(t, dtype=float)[keep]
+    every = bool(keep.all())  # the usual case: the arrays as they are, no copy (13 of N floats)
+
+    def kept(x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        return x if every else x[keep]
+
+    tk = kept(t)
     cyc = Cycle(
         path=Path("run"), command="", params=params, t=tk, dt=sample_weights(tk, periodic), periodic=periodic,
-        qd={j: np.asarray(qd[j])[keep] for j in MOTORED_JOINTS},
-        qdd={j: np.asarray(qdd[j])[keep] for j in MOTORED_JOINTS},
-        tau={j: np.asarray(tau_actuator[j])[keep] for j in MOTORED_JOINTS}, torque_source="actuator_tau",
+        qd={j: kept(qd[j]) for j in MOTORED_JOINTS}, qdd={j: kept(qdd[j]) for j in MOTORED_JOINTS},
+        tau={j: kept(tau_actuator[j]) for j in MOTORED_JOINTS}, torque_source="actuator_tau",
         speed=None, stride_length=None, dropped=int((~keep).sum()),
     )  # fmt: skip
     evals = {}
