@@ -55,6 +55,20 @@ def test_check_finite_allows_nan_only_on_infeasible_samples():
         check_finite({"status": status, "tau_l_hip": np.array([1.0, np.nan, np.nan, 0.0])})
 
 
+def test_check_finite_decides_every_column_whatever_its_sum():
+    """Finite columns whose sum overflows pass; an infinity, or a NaN where none is allowed, is caught
+    wherever it sits (alone, beside its opposite infinity, in a column summing to a finite number)."""
+    status = ["ok"] * 4
+    check_finite({"status": status, "tau_l_hip": np.array([1e308, 1e308, -1e308, 1e308])})
+    check_finite({"status": status, "cop_l_x": np.array([np.nan, 1.0, np.nan, 2.0])})  # no contact: NaN allowed
+    for col in ([1.0, np.inf, -np.inf, 0.0], [1.0, 2.0, 3.0, np.nan], [1e308, 1e308, np.inf, 0.0], [-np.inf] * 4):
+        with np.errstate(all="raise"):  # and no floating-point warning on the way
+            with pytest.raises(InternalError, match="column tau_l_hip, sample"):
+                check_finite({"status": status, "tau_l_hip": np.array(col)})
+    with pytest.raises(InternalError, match="column cop_l_x, sample 1"):
+        check_finite({"status": status, "cop_l_x": np.array([np.nan, np.inf, 0.0, 0.0])})
+
+
 def test_full_rank_certificate_agrees_with_the_svd(rng):
     n = 3000
     Jb = rng.standard_normal((n, 4, 3))

@@ -6,6 +6,7 @@ Kept beside :mod:`.output` so that the writer reads as the data's path, not as i
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import stat
 from collections.abc import Mapping, Sequence
@@ -34,16 +35,17 @@ def check_finite(table: Mapping[str, np.ndarray | Sequence[str]]) -> None:
     """
     status = table.get("status")
     nan_ok = status is None  # not a lepes id/gait table: NaN is an undefined cell, only an infinity is refused
-    infeasible = np.zeros(0 if status is None else len(status), bool)
-    if status is not None:  # a few distinct statuses: compare each sample with those that say infeasible
-        named = np.empty(len(status), dtype=object)
-        named[:] = status
-        for s in {s for s in set(status) if str(s).startswith("infeasible")}:
-            infeasible |= named == s
+    infeasible = None
     for name, col in table.items():
         if name in ("phase", "status") or is_text(col):
             continue
         x = np.asarray(col, dtype=float)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow only sends the column to the full check
+            total = np.sum(x)
+        if math.isfinite(total):  # one pass for the usual column: a NaN or an infinity would make the sum one
+            continue
+        if infeasible is None:
+            infeasible = _infeasible(status)
         bad = ~np.isfinite(x)
         if nan_ok or name.startswith(NAN_COLUMNS):
             bad &= ~np.isnan(x)  # NaN allowed, +-inf never
@@ -52,6 +54,17 @@ def check_finite(table: Mapping[str, np.ndarray | Sequence[str]]) -> None:
         if bad.any():
             k = int(np.argmax(bad))
             raise InternalError(f"column {name}, sample {k}: {x[k]} is not a finite number (a failure of lepes)")
+
+
+def _infeasible(status: Sequence[str] | None) -> np.ndarray:
+    """Per sample, whether its status says infeasible (empty without a status column)."""
+    infeasible = np.zeros(0 if status is None else len(status), bool)
+    if status is not None:  # a few distinct statuses: compare each sample with those that say infeasible
+        named = np.empty(len(status), dtype=object)
+        named[:] = status
+        for s in {s for s in set(status) if str(s).startswith("infeasible")}:
+            infeasible |= named == s
+    return infeasible
 
 
 WRITEBACK_BYTES = 128 << 20

@@ -3,6 +3,7 @@ gathered chunk by chunk as the run streams (:func:`lepes_dyn.pipelines.id_run.ch
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 import numpy as np
@@ -37,22 +38,33 @@ class Totals:
     def add(self, result: object, power: np.ndarray) -> None:
         """Take in the results of more samples."""
         tau = np.asarray(result.tau)  # type: ignore[attr-defined]
+        pw = np.abs(np.asarray(power))
+        res = np.asarray(result.residual, dtype=float)  # type: ignore[attr-defined]
+        if len(tau) and all(map(_all_finite, (tau, pw, res))):  # every sample solved: no masks needed
+            self.peak_tau = np.maximum(self.peak_tau, np.abs(tau).max(axis=0))
+            self.sumsq_tau += np.einsum("ij,ij->j", tau, tau)
+            self.count_tau += len(tau)
+            self.peak_power = np.maximum(self.peak_power, pw.max(axis=0))
+            self.residual = np.maximum(self.residual, np.abs(res).max(axis=0))
+        else:
+            self._add_masked(tau, pw, res)
+        for s, c in Counter(result.status).items():  # type: ignore[attr-defined]  # (C-counted; np.unique sorts)
+            self.status[str(s)] = self.status.get(str(s), 0) + int(c)
+
+    def _add_masked(self, tau: np.ndarray, pw: np.ndarray, res: np.ndarray) -> None:
+        """:meth:`add` of a chunk with unsolved (NaN) samples: only the finite values count."""
         ok = np.isfinite(tau)
         if ok.any():
             tau0 = np.where(ok, tau, 0.0)
             self.peak_tau = np.maximum(self.peak_tau, np.where(ok, np.abs(tau0), -np.inf).max(axis=0))
             self.sumsq_tau += np.einsum("ij,ij->j", tau0, tau0)
             self.count_tau += ok.sum(axis=0)
-        pw = np.abs(np.asarray(power))
         self.peak_power = np.maximum(
             self.peak_power, np.where(np.isfinite(pw), pw, -np.inf).max(axis=0, initial=-np.inf)
         )
-        res = np.asarray(result.residual, dtype=float)  # type: ignore[attr-defined]
         solved = np.isfinite(res).all(axis=1)
         if solved.any():
             self.residual = np.maximum(self.residual, np.max(np.abs(res[solved]), axis=0))
-        for s, c in Counter(result.status).items():  # type: ignore[attr-defined]  # (C-counted; np.unique sorts)
-            self.status[str(s)] = self.status.get(str(s), 0) + int(c)
 
     def summary(self, mass: float) -> list[dict[str, float | str]]:
         """Per joint: peak |tau| [N m], RMS tau [N m], peak |power| [W], peak |tau| per kg [N m/kg]."""
@@ -75,3 +87,9 @@ class Totals:
         """As :meth:`IDResult.residual_max_abs`, over every sample taken in."""
         peak = np.where(np.isfinite(self.residual), self.residual, np.nan)
         return dict(zip(("Fx_N", "Fz_N", "My_N_m"), (float(x) for x in peak), strict=True))
+
+
+def _all_finite(x: np.ndarray) -> bool:
+    """No NaN or infinity in x, in one pass (a finite sum says so; an overflow only takes the long way)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return math.isfinite(np.sum(x))
