@@ -96,3 +96,24 @@ def test_the_wearer_alone_has_no_motors_to_assist_or_check(tmp_path):
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["assist_fraction_in_use"] == 0.0
     assert meta["motor_ratings"] == {"violations": [], "checks": {}}
+
+
+def test_ratings_without_series_keep_every_check(rng):
+    """``series=False`` (lepes id's sidecar): the same checks, figures and violations, no per-sample arrays."""
+    from lepes_dyn.sizing.ratings import check_ratings, ratings_json
+
+    params = Params.default()
+    t = np.linspace(0.0, 1.2, 400)
+    w = 2 * np.pi / 1.2
+    qd = {j: 3.0 * np.sin(w * t + k) for k, j in enumerate(MOTORED_JOINTS)}
+    qdd = {j: 3.0 * w * np.cos(w * t + k) for k, j in enumerate(MOTORED_JOINTS)}
+    tau = {j: 25.0 * np.sin(w * t + 0.3 * k) + rng.normal(0, 1, len(t)) for k, j in enumerate(MOTORED_JOINTS)}
+    full = check_ratings(params, t, qd, qdd, tau, True)
+    light = check_ratings(params, t, qd, qdd, tau, True, series=False)
+    assert json.dumps(ratings_json(light)) == json.dumps(ratings_json(full))  # (NaN where no thermal data)
+    assert light.violations == full.violations
+    assert full.violations  # 25 N m at these speeds is outside the default motors: the checks are not vacuous
+    for j, ev in light.evaluations.items():
+        assert ev.tau_m.size == ev.current.size == ev.t_winding.size == 0
+        assert full.evaluations[j].tau_m.size == len(t)
+        assert (ev.energy_pos, ev.energy_net) == (full.evaluations[j].energy_pos, full.evaluations[j].energy_net)

@@ -11,7 +11,7 @@ therefore the same for every candidate.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -161,6 +161,15 @@ class Evaluation:
     checks: list[Check] = field(default_factory=list)
     energy_pos: float = 0.0
     energy_net: float = 0.0
+
+    def without_series(self) -> Evaluation:
+        """The checks and energies alone: the per-sample arrays left empty (a long run's report that only
+        states its checks need not keep 7 arrays of N floats per joint)."""
+        empty = np.zeros(0)
+        return replace(
+            self, tau_m=empty, speed=empty, current=empty, elec_power=empty, voltage=empty, tau_out=empty,
+            t_winding=empty,
+        )  # fmt: skip
 
     @property
     def failed(self) -> list[Check]:

@@ -40,6 +40,8 @@ def check_ratings(
     tau_actuator: Mapping[str, np.ndarray],
     periodic: bool,
     opts: Options | None = None,
+    *,
+    series: bool = True,
 ) -> RatingReport:
     """Check every motored joint's configured motor and gearbox over a run.
 
@@ -48,6 +50,8 @@ def check_ratings(
         qd, qdd, tau_actuator: Per motored joint (N,) [rad/s, rad/s^2, N m] (non-finite samples are left out).
         periodic: The samples are one closed cycle (uniform weights) rather than an open record.
         opts: Sizing options (ambient, supply ...); default :class:`.candidate.Options`.
+        series: Keep each evaluation's per-sample arrays (motor torque, current ... for plots); False keeps
+            the checks alone, each joint's arrays dropped once checked (one joint's at a time in memory).
 
     With ``exoskeleton=off`` (the wearer alone) there are no motors: the report is empty.
     """
@@ -71,7 +75,8 @@ def check_ratings(
     evals = {}
     for j in MOTORED_JOINTS:
         cand = make_candidate(params, j, model_motor(params, j), model_gear(params, j))
-        evals[j] = evaluate(cyc, j, cand, opts)
+        ev = evaluate(cyc, j, cand, opts)
+        evals[j] = ev if series else ev.without_series()
     return RatingReport(evals, [c.short_message(j) for j, ev in evals.items() for c in ev.failed])
 
 
@@ -83,6 +88,8 @@ def ratings_of_run(
     tau_actuator: Mapping[str, np.ndarray],
     periodic: bool,
     opts: Options | None = None,
+    *,
+    series: bool = True,
 ) -> RatingReport:
     """:func:`check_ratings` of a run: (N, 9) velocities v and accelerations a [SI], the actuator torque of
     each motored joint [N m] (``MotorSide.tau_actuator``, or the chunks of a streamed run joined); ``opts``
@@ -90,7 +97,7 @@ def ratings_of_run(
     qd = {j: v[:, 3 + JOINTS.index(j)] for j in MOTORED_JOINTS}
     qdd = {j: a[:, 3 + JOINTS.index(j)] for j in MOTORED_JOINTS}
     tau = {j: tau_actuator[j] for j in MOTORED_JOINTS}
-    return check_ratings(params, t, qd, qdd, tau, periodic, opts)
+    return check_ratings(params, t, qd, qdd, tau, periodic, opts, series=series)
 
 
 def annotate_rows(rows: list[dict[str, float | str]], report: RatingReport) -> None:
