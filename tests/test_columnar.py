@@ -150,27 +150,51 @@ def test_check_contacts_and_base_rates_match_the_per_sample_path(lepes_model, ga
 
 
 @pytest.mark.parametrize("chunk", [37, 1 << 14])
-def test_contact_check_riding_on_base_rates_is_the_per_sample_check(lepes_model, gait, rng, monkeypatch, chunk):
-    """The coordinates base_rates records on its way give the per-sample path's residuals and labels, also
-    where a contact's stretch spans chunks (37 samples: the anchor is read from an earlier chunk); the rates
-    are those of base_rates without the record, bit for bit."""
-    from lepes_dyn.motion.base_pose import coordinate_residuals, frame_coordinates
+def test_contact_check_block_by_block_is_the_per_sample_check(lepes_model, gait, rng, monkeypatch, chunk):
+    """The check riding on the rates' kinematics, block by block as the solver asks (37 samples: contacts
+    span blocks, their anchors carried across), gives the per-sample path's residuals and labels; the rates
+    are those of base_rates, bit for bit; the whole-signal check in blocks too, a rebuilt base's (its world
+    anchored before sample 0) among them."""
+    from lepes_dyn.motion import base_pose
+    from lepes_dyn.motion.base_pose import ContactCheck, block_coordinates
     from lepes_dyn.motion.phases import PhaseSequence
 
     monkeypatch.setattr(bm, "RATES_CHUNK", chunk)
+    monkeypatch.setattr(base_pose, "KINEMATICS_BLOCK", chunk)
     q = gait.q + rng.normal(0.0, 1e-4, gait.q.shape)
     distinct = list(dict.fromkeys(gait.phases))
     coded = PhaseSequence(distinct, np.array([distinct.index(p) for p in gait.phases], dtype=np.uint8))
     expected = ref.check_contacts(lepes_model, q, gait.phases)
     pr = (gait.v[:, 2], gait.a[:, 2])
     for phases in (gait.phases, coded):
-        coords = frame_coordinates(len(q))
-        x = bm.base_rates(lepes_model, q, gait.v[:, 3:], gait.a[:, 3:], phases, pitch_rates=pr, coordinates=coords)
-        residual, worst = coordinate_residuals(coords, phases)
+        check, parts = ContactCheck(phases), []
+        stream = bm.RatesStream(
+            lepes_model, q, gait.v[:, 3:], gait.a[:, 3:], phases, pitch_rates=pr,
+            on_block=lambda lo, hi, kin, c=check, p=parts: p.append(c.block(block_coordinates(kin), lo, hi)),
+        )  # fmt: skip
+        for hi in (1, 100, 101, len(q) // 2, len(q)):  # as the solver's chunks ask, whatever their size
+            stream.fill(hi)
+            assert stream.filled >= hi
+        residual = np.concatenate([b for b, _ in parts])
+        worst = tuple(ContactCheck.LABELS[k] for _, w in parts for k in w)
         assert_close(residual, expected.residual, atol=1e-12, what="contact residuals")
         assert worst == expected.worst
         y = bm.base_rates(lepes_model, q, gait.v[:, 3:], gait.a[:, 3:], phases, pitch_rates=pr)
-        assert np.array_equal(x.v, y.v) and np.array_equal(x.a, y.a)
+        assert np.array_equal(stream.v, y.v) and np.array_equal(stream.a, y.a)
+        whole = bm.check_contacts(lepes_model, q, phases)
+        assert_close(whole.residual, expected.residual, atol=1e-12) and whole.worst == expected.worst
+    joints = gait.q[:, 3:] + rng.normal(0.0, 1e-4, (len(q), 6))
+    a = bm.rebuild_base(lepes_model, joints, gait.phases, pitch=gait.q[:, 2])
+    b = ref.rebuild_base(lepes_model, joints, gait.phases, pitch=gait.q[:, 2])
+    assert_close(a.residual, b.residual, atol=1e-9, what="rebuilt base's residuals")
+
+
+def test_contact_check_refuses_blocks_out_of_order(gait):
+    from lepes_dyn.motion.base_pose import ContactCheck
+
+    check = ContactCheck(gait.phases)
+    with pytest.raises(ValueError, match="not in time order"):
+        check.block(({}, {}, {}), 10, 20)
 
 
 def test_base_rates_on_straight_legs_take_the_svd(lepes_model):

@@ -62,9 +62,8 @@ def test_check_finite_decides_every_column_whatever_its_sum():
     check_finite({"status": status, "tau_l_hip": np.array([1e308, 1e308, -1e308, 1e308])})
     check_finite({"status": status, "cop_l_x": np.array([np.nan, 1.0, np.nan, 2.0])})  # no contact: NaN allowed
     for col in ([1.0, np.inf, -np.inf, 0.0], [1.0, 2.0, 3.0, np.nan], [1e308, 1e308, np.inf, 0.0], [-np.inf] * 4):
-        with np.errstate(all="raise"):  # and no floating-point warning on the way
-            with pytest.raises(InternalError, match="column tau_l_hip, sample"):
-                check_finite({"status": status, "tau_l_hip": np.array(col)})
+        with np.errstate(all="raise"), pytest.raises(InternalError, match="column tau_l_hip, sample"):
+            check_finite({"status": status, "tau_l_hip": np.array(col)})  # (no floating-point warning either)
     with pytest.raises(InternalError, match="column cop_l_x, sample 1"):
         check_finite({"status": status, "cop_l_x": np.array([np.nan, np.inf, 0.0, 0.0])})
 

@@ -322,13 +322,14 @@ def _tables(lm, state, opts, totals, bar, mass: float | None):
     from lepes_dyn.pipelines.id_run import chunks
 
     bar.stage("solving and writing", total=state.n)
-    t, q, v, a = state.traj.t, state.q, state.v, state.a
+    t, q = state.traj.t, state.q
     motors = lm.params.has_exoskeleton  # without the exoskeleton there are no motors: no motor columns
     for c in chunks(lm, state, opts):
         totals.add(c.result, c.power)
         totals.add_actuator(c.motor.tau_actuator)
         sl = slice(c.lo, c.hi)
-        table = id_table(t[sl], c.phase, c.result, q[sl], v[sl], a[sl], c.motor if motors else None, c.power, mass=mass)
+        v, a = state.rates(c.lo, c.hi)  # (computed by the chunk's solve: state.v would compute every sample's)
+        table = id_table(t[sl], c.phase, c.result, q[sl], v, a, c.motor if motors else None, c.power, mass=mass)
         extra = state.extra  # q_lumbar, tau_lumbar of a planar body or a pitching trunk
         yield {**table, **{k: x[sl] for k, x in extra.items()}}
         bar.advance(c.hi - c.lo)
@@ -340,7 +341,8 @@ def _meta(params, opts, state, totals, inputs, mass: float, per_kg: bool, extra_
     from lepes_dyn.pipelines.gait_run import assist_in_use
     from lepes_dyn.sizing.ratings import ratings_json, ratings_of_run
 
-    totals.ratings = ratings_of_run(params, state.traj.t, state.v, state.a, totals.actuator(), opts.periodic)
+    run = (params, state.traj.t, state.v, state.a, totals.actuator(), opts.periodic)
+    totals.ratings = ratings_of_run(*run, series=False)  # the checks alone: the sidecar keeps no series
     return sidecar(
         command="lepes id",
         inputs=inputs,

@@ -31,20 +31,21 @@ its contacts exactly; its size is reported. Rates given in a file are used as gi
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from ..errors import InputError
 from ..model.build import LepesModel
 from ..model.kinematics_batch import planar_chain, point_kinematics
-from .base_pose import check_contacts, rebuild_base, record_coordinates
+from .base_pose import check_contacts, rebuild_base
 from .contact_frames import BasePose, BaseRates, contact_points, contact_rows, phase_codes, phase_frames
 from .phases import Phase
 
 __all__ = [
     "BasePose",
     "BaseRates",
+    "RatesStream",
     "base_rates",
     "check_contacts",
     "contact_points",
@@ -65,7 +66,6 @@ def base_rates(
     pitch_always: bool = False,
     rows: Sequence[int] | None = None,
     path: str | None = None,
-    coordinates: tuple[dict, dict, dict] | None = None,
 ) -> BaseRates:
     """Base velocity and acceleration from the contacts (see the module docstring).
 
@@ -82,9 +82,6 @@ def base_rates(
             around it), solving only x and z from the contacts.
         project: Project v and a onto the contacts' null space (joint rates that came from a spline).
         rows: File line number per sample; path: the file (both for error messages).
-        coordinates: Records (:func:`.base_pose.frame_coordinates`) to fill, on the way, with each contact
-            frame's coordinates where it is in contact, for the contact check
-            (:func:`.base_pose.coordinate_residuals`): one kinematics pass serves both.
 
     Returns:
         The full v and a (N, 9).
@@ -92,51 +89,104 @@ def base_rates(
     Raises:
         InputError: a sample whose contacts leave the pitch free and no ``pitch_rates``.
     """
-    q = np.asarray(q, dtype=float)
-    chain = planar_chain(lm.model)
-    n, nv = len(q), lm.model.nv
-    v = np.zeros((n, nv))
-    a = np.zeros((n, nv))
-    v[:, 3:] = vj
-    a[:, 3:] = aj
-    dv = np.zeros(n)
-    da = np.zeros(n)
-    distinct, codes = phase_codes(phases)
-    given_pitch = pitch_always and pitch_rates is not None
-    for lo in range(0, n, RATES_CHUNK):  # local in time: chunks bound the Jacobians' memory
-        sl = slice(lo, min(n, lo + RATES_CHUNK))
+    return RatesStream(
+        lm, q, vj, aj, phases, pitch_rates=pitch_rates, project=project, pitch_always=pitch_always, rows=rows,
+        path=path,
+    ).result()  # fmt: skip
+
+
+class RatesStream:
+    """:func:`base_rates` block by block in time order (:data:`RATES_CHUNK` samples), so a caller can
+    solve the first samples while later ones are still to come: ``fill(hi)`` makes the base's rates of
+    samples ``[0, hi)`` final; ``v`` and ``a`` are complete once ``filled == n``. The blocks are the
+    same whatever the calls, so the numbers are those of one call.
+
+    Args: as :func:`base_rates`; ``on_block(lo, hi, kin)`` runs after each block with the point kinematics
+    of its samples, which hold every frame in contact at any of them (a flat foot's heel and toe too),
+    e.g. for the contact check (:class:`.base_pose.ContactCheck`): one kinematics pass serves both.
+    """
+
+    def __init__(
+        self,
+        lm: LepesModel,
+        q: np.ndarray,
+        vj: np.ndarray,
+        aj: np.ndarray,
+        phases: Sequence,
+        *,
+        pitch_rates: tuple[np.ndarray, np.ndarray] | None = None,
+        project: bool = True,
+        pitch_always: bool = False,
+        rows: Sequence[int] | None = None,
+        path: str | None = None,
+        on_block: Callable[[int, int, dict], None] | None = None,
+    ) -> None:
+        self.q = np.asarray(q, dtype=float)
+        self.chain = planar_chain(lm.model)
+        self.n = n = len(self.q)
+        self.v = np.zeros((n, lm.model.nv))
+        self.a = np.zeros((n, lm.model.nv))
+        self.v[:, 3:] = vj
+        self.a[:, 3:] = aj
+        self.dv = np.zeros(n)
+        self.da = np.zeros(n)
+        self.phases, self.rows, self.path = phases, rows, path
+        self.distinct, self.codes = phase_codes(phases)
+        self.pitch_rates, self.project = pitch_rates, project
+        self.given_pitch = pitch_always and pitch_rates is not None
+        self.on_block = on_block
+        self.filled = 0
+
+    def fill(self, hi: int) -> None:
+        """Make the rates of samples [0, hi) final (whole blocks, in order)."""
+        while self.filled < min(hi, self.n):
+            lo = self.filled
+            end = min(self.n, lo + RATES_CHUNK)
+            kin = self._block(lo, end)
+            self.filled = end
+            if self.on_block is not None:
+                self.on_block(lo, end, kin)
+
+    def result(self) -> BaseRates:
+        """Every sample's rates."""
+        self.fill(self.n)
+        return BaseRates(v=self.v, a=self.a, v_correction=self.dv, a_correction=self.da)
+
+    def _block(self, lo: int, hi: int) -> dict:
+        sl, distinct, codes, chain, q = slice(lo, hi), self.distinct, self.codes, self.chain, self.q
         present = np.unique(codes[sl])
         frames = sorted({f for c in present for f, _ in contact_rows(distinct[c])})
-        if coordinates is None:
+        if self.on_block is None:
             pos = point_kinematics(chain, q[sl], None, frames)
-        else:  # the check's frames too (a flat foot's heel and toe), Jacobians only for the rates' frames
+        else:  # every frame in contact (a flat foot's heel and toe too), Jacobians only for the rates' frames
             seen = sorted({f for c in present for f in phase_frames(distinct[c])}.union(frames))
             pos = point_kinematics(chain, q[sl], None, seen, jacobian=frames)
-            record_coordinates(coordinates, sl, pos)
         groups = []
         for c in present:
             idx = np.nonzero(codes[sl] == c)[0]
             spec = contact_rows(distinct[c])
             J = np.concatenate([pos[f].jac[idx][:, list(r)] for f, r in spec], axis=1)
-            full = np.zeros(len(idx), bool) if given_pitch else _full_rank(J[:, :, :3], distinct[c])
+            full = np.zeros(len(idx), bool) if self.given_pitch else _full_rank(J[:, :, :3], distinct[c])
             groups.append((idx, spec, J, full))
-        if pitch_rates is None:  # the first sample (in time) whose contacts leave the pitch free
+        if self.pitch_rates is None:  # the first sample (in time) whose contacts leave the pitch free
             free = [lo + idx[~full][0] for idx, _, _, full in groups if not full.all()]
             if free:
                 k = min(free)
                 raise InputError(
-                    f"phase {phases[k].name}: the contacts leave the base pitch rate free; give a base_pitch column",
-                    path=path,
-                    row=int(rows[k]) if rows is not None else None,
+                    f"phase {self.phases[k].name}: the contacts leave the base pitch rate free; "
+                    "give a base_pitch column",
+                    path=self.path,
+                    row=int(self.rows[k]) if self.rows is not None else None,
                 )
+        v, a, pitch_rates = self.v, self.a, self.pitch_rates
         for idx, spec, J, full in groups:
             for sub, fr in ((full, [0, 1, 2]), (~full, [0, 1])):
                 if sub.any():
                     k = lo + idx[sub]
                     if len(fr) == 2:
                         v[k, 2], a[k, 2] = pitch_rates[0][k], pitch_rates[1][k]
-                    _sample_rates(chain, q[k], v, a, dv, da, k, spec, J[sub], fr, project)
-    return BaseRates(v=v, a=a, v_correction=dv, a_correction=da)
+                    _sample_rates(chain, q[k], v, a, self.dv, self.da, k, spec, J[sub], fr, self.project)
+        return pos
 
 
 def _full_rank(Jb: np.ndarray, phase: Phase) -> np.ndarray:

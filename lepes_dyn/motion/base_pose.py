@@ -31,7 +31,7 @@ from ..errors import InputError
 from ..model.build import LepesModel
 from ..model.kinematics import base_on_flat_foot
 from ..model.kinematics_batch import PlanarChain, planar_chain, point_kinematics
-from .contact_frames import BasePose, _anchored, _check, _membership, contact_points, phase_codes, phase_frames
+from .contact_frames import BasePose, _check, _membership, contact_points, phase_codes, phase_frames
 
 _POINTS = tuple(f"{s}_{p}" for s in SIDES for p in ("heel", "toe"))
 _SOLES = tuple(f"{s}_sole" for s in SIDES)
@@ -51,36 +51,12 @@ CHECKED_FRAMES = (*_POINTS, *_SOLES)
 of its candidates (the first of equal residuals names the sample's worst)."""
 
 
-def frame_coordinates(n: int) -> tuple[dict, dict, dict]:
-    """Empty (x, z, pitch) records of the contact frames for ``n`` samples, for :func:`record_coordinates`."""
-    x = {f: np.zeros(n) for f in CHECKED_FRAMES}
-    z = {f: np.zeros(n) for f in _POINTS}
-    pitch = {f: np.zeros(n) for f in _SOLES}
+def block_coordinates(kin: dict) -> tuple[dict, dict, dict]:
+    """(x, z, pitch) of the checked frames in ``kin`` (point kinematics of a block): views, no copy."""
+    x = {f: k.pos[:, 0] for f, k in kin.items() if f in CHECKED_FRAMES}
+    z = {f: kin[f].pos[:, 1] for f in _POINTS if f in kin}
+    pitch = {f: kin[f].pitch for f in _SOLES if f in kin}
     return x, z, pitch
-
-
-def record_coordinates(coords: tuple[dict, dict, dict], sl: slice, kin: dict) -> None:
-    """Write the positions (and soles' pitch) of the frames in ``kin`` (point_kinematics of samples ``sl``)."""
-    x, z, pitch = coords
-    for f, k in kin.items():
-        if f not in x:
-            continue
-        x[f][sl] = k.pos[:, 0]
-        if f in z:
-            z[f][sl] = k.pos[:, 1]
-        else:
-            pitch[f][sl] = k.pitch
-
-
-def _frame_coordinates(chain: PlanarChain, q: np.ndarray) -> tuple[dict, dict, dict]:
-    """x of every contact frame, z of the points, world pitch of the soles, (N,) each, computed in blocks
-    of samples (each sample on its own)."""
-    n = len(q)
-    coords = frame_coordinates(n)
-    for lo in range(0, n, KINEMATICS_BLOCK):
-        sl = slice(lo, min(n, lo + KINEMATICS_BLOCK))
-        record_coordinates(coords, sl, point_kinematics(chain, q[sl], None, CHECKED_FRAMES, jacobian=False))
-    return coords
 
 
 def residuals(chain: PlanarChain, q: np.ndarray, phases: Sequence, anchor0: dict[str, float] | None = None):
@@ -90,43 +66,81 @@ def residuals(chain: PlanarChain, q: np.ndarray, phases: Sequence, anchor0: dict
         chain: The planar chain. q: (N, 9) configurations. phases: N phases.
         anchor0: Frames anchored before the first sample (rebuild_base puts the world's x = 0 there).
     """
-    if not len(q):
-        return np.zeros(0), ()
-    return coordinate_residuals(_frame_coordinates(chain, q), phases, anchor0)
-
-
-def coordinate_residuals(coords: tuple[dict, dict, dict], phases: Sequence, anchor0: dict[str, float] | None = None):
-    """:func:`residuals` from the frames' coordinates (:func:`frame_coordinates`), which need to hold only
-    the samples where each frame is in contact (those are the only ones read)."""
-    x, z, pitch = coords
-    n = len(phases)
+    n = len(q)
     if not n:
         return np.zeros(0), ()
-    member = _membership(phases, CHECKED_FRAMES)
-    # Candidates in the order the per-sample check lists them (z of points, x of frames, pitch of soles);
-    # a running maximum that keeps the first of equal residuals, as max() did.
-    worst = np.zeros(n, dtype=np.intp)
-    best = np.full(n, -np.inf)
-    labels: list[str] = []
+    check = ContactCheck(phases, anchor0)
+    best, worst = np.empty(n), np.empty(n, dtype=np.intp)
+    for lo in range(0, n, KINEMATICS_BLOCK):
+        hi = min(n, lo + KINEMATICS_BLOCK)
+        kin = point_kinematics(chain, q[lo:hi], None, CHECKED_FRAMES, jacobian=False)
+        best[lo:hi], worst[lo:hi] = check.block(block_coordinates(kin), lo, hi)
+    return best, tuple(np.array(ContactCheck.LABELS, dtype=object)[worst].tolist())
 
-    def candidate(value: np.ndarray, label: str) -> None:
-        better = value > best
-        np.copyto(best, value, where=better)
-        worst[better] = len(labels)
-        labels.append(label)
 
-    for p in _POINTS:
-        candidate(np.where(member[p], np.abs(z[p]), -1.0), f"{p} z")
-    for f in CHECKED_FRAMES:
-        kept, first = _anchored(member[f])
-        ref = x[f][first]
-        if anchor0 and f in anchor0 and member[f][0]:
-            kept[0] = True
-            ref = np.where(first == 0, anchor0[f], ref)
-        candidate(np.where(kept, np.abs(x[f] - ref), -1.0), f"{f} x")
-    for f in _SOLES:
-        candidate(np.where(member[f], np.abs(pitch[f]), -1.0), f"{f} pitch")
-    return best, tuple(np.array(labels, dtype=object)[worst].tolist())
+class ContactCheck:
+    """The per-sample contact check, block by block in time order: each frame in contact at a block's end
+    carries its anchor (its x where that contact began) into the next block, so the blocks give the
+    numbers of one whole-signal pass and a block's coordinates are needed only while it is checked.
+
+    Args:
+        phases: N phases. anchor0: Frames anchored before the first sample (``rebuild_base``).
+    """
+
+    LABELS = (
+        *(f"{p} z" for p in _POINTS),
+        *(f"{f} x" for f in CHECKED_FRAMES),
+        *(f"{f} pitch" for f in _SOLES),
+    )
+    """The candidates' labels, in the per-sample check's order (the first of equal residuals wins)."""
+
+    def __init__(self, phases: Sequence, anchor0: dict[str, float] | None = None) -> None:
+        self.member = _membership(phases, CHECKED_FRAMES)
+        self.anchor: dict[str, float] = {f: x for f, x in (anchor0 or {}).items() if self.member[f][0]}
+        self.done = 0
+
+    def block(self, coords: tuple[dict, dict, dict], lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+        """Samples [lo, hi), lo where the last block ended, from their frames' (x, z, pitch)
+        (:func:`block_coordinates`; a frame in contact at none of them may be left out): each sample's worst
+        residual [m or rad] and the index of its label in :data:`LABELS`; -inf where no frame is checked."""
+        if lo != self.done:
+            raise ValueError(f"contact check: block {lo}:{hi} after samples 0:{self.done}, not in time order")
+        x, z, pitch = coords
+        member, sl, n = self.member, slice(lo, hi), hi - lo
+        worst = np.zeros(n, dtype=np.intp)
+        best = np.full(n, -np.inf)
+
+        def candidate(k: int, value: np.ndarray) -> None:
+            better = value > best
+            np.copyto(best, value, where=better)
+            worst[better] = k
+
+        labels = iter(range(len(self.LABELS)))
+        for p in _POINTS:
+            k = next(labels)
+            if member[p][sl].any():
+                candidate(k, np.where(member[p][sl], np.abs(z[p]), -1.0))
+        for f in CHECKED_FRAMES:
+            k, inside = next(labels), member[f][sl]
+            if not inside.any():
+                self.anchor.pop(f, None)
+                continue
+            kept = inside.copy()
+            kept[0] &= f in self.anchor  # in contact at the sample before (or anchored before sample 0)
+            kept[1:] &= inside[:-1]
+            first = np.maximum.accumulate(np.where(inside & ~kept, np.arange(n), -1))  # -1: began before lo
+            ref = np.where(first >= 0, x[f][np.maximum(first, 0)], self.anchor.get(f, np.nan))
+            candidate(k, np.where(kept, np.abs(x[f] - ref), -1.0))
+            if inside[-1]:
+                self.anchor[f] = float(ref[-1])
+            else:
+                self.anchor.pop(f, None)
+        for f in _SOLES:
+            k = next(labels)
+            if member[f][sl].any():
+                candidate(k, np.where(member[f][sl], np.abs(pitch[f]), -1.0))
+        self.done = hi
+        return best, worst
 
 
 def check_contacts(lm: LepesModel, q: np.ndarray, phases: Sequence) -> BasePose:

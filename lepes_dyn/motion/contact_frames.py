@@ -114,15 +114,3 @@ def _membership(phases: Sequence, frames: Sequence[str]) -> dict[str, np.ndarray
     distinct, codes = phase_codes(phases)
     sets = [set(phase_frames(p)) for p in distinct]
     return {f: np.array([f in fs for fs in sets])[codes] for f in frames}
-
-
-def _anchored(inside: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For a frame in contact at the samples ``inside``: (kept, first) with kept[k] True where it was in
-    contact at k - 1 too, and first[k] the first sample of the contact stretch containing k."""
-    n = len(inside)
-    kept = inside.copy()
-    kept[0] = False
-    kept[1:] &= inside[:-1]
-    start = inside & ~kept
-    first = np.maximum.accumulate(np.where(start, np.arange(n), 0))
-    return kept, first

@@ -97,7 +97,11 @@ class IDState:
     that needs all samples at once (filters, splines, the base's contacts, resampled forces).
 
     Attributes:
-        traj, q, v, a, filter_hz, base_source, contact_residual, rate_correction, warnings: as :class:`IDRun`.
+        traj, q, v, a, filter_hz, base_source, contact_residual, rate_correction, warnings: as :class:`IDRun`
+            (v, a and the two figures as properties: stored as ``*_filling`` and ``*_given``).
+        pending: A base given in the file: its rates, with the contact check, are computed block by block
+            as :meth:`rates` asks for them (the chunks of the solver, in order), so they overlap the writing
+            of the earlier chunks; reading v, a or the figures whole computes them all first.
         grf: Measured loads resampled onto the samples (``distribution="measured"``), else None.
         planar: A planar-body run (:class:`lepes_dyn.pipelines.id_planar.PlanarRun`), solved whole; else None.
         trunk: The wearer's pitching trunk (:class:`lepes_dyn.pipelines.id_trunk.TrunkRun`); None: upright.
@@ -105,21 +109,54 @@ class IDState:
 
     traj: Trajectory
     q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
+    v_filling: np.ndarray  # v and a as they fill while ``pending``: read them through v, a or rates()
+    a_filling: np.ndarray
     filter_hz: float | None
     base_source: str
-    contact_residual: float
-    rate_correction: tuple[float, float]
+    residual_given: float
+    correction_given: tuple[float, float]
     warnings: tuple[str, ...]
     grf: object = None
     planar: object = None
     trunk: object = None
+    pending: object = None  # a given base's rates, filled block by block (id_state.CheckedRates), else None
 
     @property
     def n(self) -> int:
         """Number of samples."""
         return len(self.q)
+
+    def rates(self, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+        """v, a of samples lo:hi, their base's rates computed (and contacts checked) up to hi if pending."""
+        if self.pending is not None:
+            self.pending.fill(hi)
+        return self.v_filling[lo:hi], self.a_filling[lo:hi]
+
+    @property
+    def v(self) -> np.ndarray:
+        """(N, 9) velocities, every sample's base rates computed first."""
+        return self.rates(0, self.n)[0]
+
+    @property
+    def a(self) -> np.ndarray:
+        """(N, 9) accelerations, every sample's base rates computed first."""
+        return self.rates(0, self.n)[1]
+
+    @property
+    def contact_residual(self) -> float:
+        """Worst contact position residual [m or rad] (of every sample: the pending rates are filled)."""
+        if self.pending is None:
+            return self.residual_given
+        self.rates(0, self.n)
+        return self.pending.worst
+
+    @property
+    def rate_correction(self) -> tuple[float, float]:
+        """Largest joint velocity [rad/s] and acceleration [rad/s^2] change by the projection (every sample)."""
+        if self.pending is None:
+            return self.correction_given
+        self.rates(0, self.n)
+        return self.pending.correction()
 
     @property
     def extra(self) -> dict[str, np.ndarray]:
@@ -174,7 +211,7 @@ def prepare(lm: LepesModel, path: str | Path, opts: IDOptions) -> IDState:
     st = motion_state(lm, traj, opts, cutoff)
     from .id_trunk import trunk_run
 
-    traj, trunk, found = trunk_run(lm, traj, (st.q, st.v, st.a), opts, cutoff)
+    traj, trunk, found = trunk_run(lm, traj, st.whole, opts, cutoff)
     warnings += found
     traj = share_arrays(traj, st)
     grf = None
@@ -187,7 +224,8 @@ def prepare(lm: LepesModel, path: str | Path, opts: IDOptions) -> IDState:
         balance = balance_warning(lm.model, vertical_mismatch(lm.model, st.q, st.v, st.a, grf.force[:, :, 1].sum(1)))
         warnings += [balance] if balance is not None else []
     return IDState(
-        traj, st.q, st.v, st.a, cutoff, st.source, st.residual, st.correction, tuple(warnings), grf, trunk=trunk
+        traj, st.q, st.v, st.a, cutoff, st.source, st.residual, st.correction, tuple(warnings), grf, trunk=trunk,
+        pending=st.pending,
     )  # fmt: skip
 
 
@@ -202,7 +240,7 @@ def solve_chunk(lm: LepesModel, state: IDState, opts: IDOptions, lo: int, hi: in
 
         return IDChunk(lo, hi, *planar_chunk(lm, state.planar, lo, hi))
     traj, sl = state.traj, slice(lo, hi)
-    q, v, a = state.q[sl], state.v[sl], state.a[sl]
+    q, (v, a) = state.q[sl], state.rates(lo, hi)
     phases = None if traj.phases is None else traj.phases[sl]
     bias = None if state.trunk is None else state.trunk.bias(lo, hi)
     if state.grf is not None:

@@ -16,11 +16,55 @@ from ..conventions import JOINTS
 from ..errors import InputError
 from ..io.trajectory import Trajectory
 from ..model.build import LepesModel
-from ..motion.base_motion import BasePose, base_rates, rebuild_base
-from ..motion.base_pose import coordinate_residuals, frame_coordinates
+from ..motion.base_motion import RatesStream, base_rates, rebuild_base
+from ..motion.base_pose import ContactCheck, block_coordinates
 from ..motion.derivatives import Derivatives, differentiate
 from ..motion.filters import lowpass
 from .id_options import IDOptions
+
+
+class CheckedRates:
+    """The base's rates of a base given in the file, computed block by block as the solver reaches
+    them, each block's contacts checked on the frames' positions of the rates' own kinematics, so the
+    rates of later samples are computed while the earlier ones are solved and written.
+
+    ``v`` and ``a`` (N, 9) hold the joint rates from the start and the base's from ``fill``.
+    """
+
+    def __init__(self, lm: LepesModel, q, qd, qdd, traj: Trajectory, pitch_rates, tol: float) -> None:
+        self.traj, self.tol, self.n = traj, tol, len(q)
+        self.check = ContactCheck(traj.phases)
+        self.worst = -np.inf  # the largest contact residual so far
+        self.stream = RatesStream(
+            lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None, rows=traj.rows,
+            path=traj.path, on_block=self._checked,
+        )  # fmt: skip
+        self.v, self.a = self.stream.v, self.stream.a
+
+    def fill(self, hi: int) -> None:
+        """Make the rates of samples [0, hi) final.
+
+        Raises:
+            InputError: the first sample (in time) whose contact residual exceeds the tolerance.
+        """
+        self.stream.fill(hi)
+
+    @property
+    def done(self) -> bool:
+        return self.stream.filled >= self.n
+
+    def correction(self) -> tuple[float, float]:
+        """Largest change of a joint velocity and acceleration by the projection, over the samples filled."""
+        return float(self.stream.dv.max(initial=0.0)), float(self.stream.da.max(initial=0.0))
+
+    def _checked(self, lo: int, hi: int, kin: dict) -> None:
+        best, label = self.check.block(block_coordinates(kin), lo, hi)
+        bad = best > self.tol
+        if bad.any():
+            k = int(np.argmax(bad))
+            what = ContactCheck.LABELS[label[k]]
+            _refuse(self.traj, lo + k, what, float(best[k]), self.tol)
+        self.worst = max(self.worst, float(best.max()))
 
 
 @dataclass(frozen=True)
@@ -31,6 +75,13 @@ class MotionState:
     source: str
     residual: float = 0.0
     correction: tuple[float, float] = (0.0, 0.0)
+    pending: CheckedRates | None = None  # a given base: its rates come block by block (v, a fill as they do)
+
+    def whole(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, v, a of every sample (the pending rates filled first)."""
+        if self.pending is not None:
+            self.pending.fill(len(self.q))
+        return self.q, self.v, self.a
 
 
 def _joint_rates(traj: Trajectory, joints: np.ndarray, opts: IDOptions, pitch: np.ndarray | None = None):
@@ -52,20 +103,16 @@ def _contact_error(pose, traj: Trajectory, tol: float) -> None:
     """Refuse the first sample whose contact residual exceeds ``tol``."""
     if pose.residual.max() > tol:
         k = int(np.argmax(pose.residual > tol))
-        raise InputError(
-            f"contact {pose.worst[k]} residual {pose.residual[k]:.3g} exceeds the contact tolerance {tol:g} "
-            f"(phase {traj.phases[k].name}; the motion does not keep this contact on the ground)",
-            path=traj.path,
-            row=int(traj.rows[k]),
-        )
+        _refuse(traj, k, pose.worst[k], float(pose.residual[k]), tol)
 
 
-def _rates(lm: LepesModel, q, qd, qdd, traj: Trajectory, pitch_rates, *, pitch_always: bool, coordinates=None):
-    """The base's rates from the contacts (projected where the joints' rates came from a spline)."""
-    return base_rates(
-        lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None,
-        pitch_always=pitch_always, rows=traj.rows, path=traj.path, coordinates=coordinates,
-    )  # fmt: skip
+def _refuse(traj: Trajectory, k: int, what: str, residual: float, tol: float) -> None:
+    raise InputError(
+        f"contact {what} residual {residual:.3g} exceeds the contact tolerance {tol:g} "
+        f"(phase {traj.phases[k].name}; the motion does not keep this contact on the ground)",
+        path=traj.path,
+        row=int(traj.rows[k]),
+    )
 
 
 def motion_state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: float | None) -> MotionState:
@@ -95,27 +142,24 @@ def motion_state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: floa
         # The spline first: its banded system (~250 MB at 1e6 samples) is gone before q and the check exist.
         p = differentiate(t, base[:, 2], periodic=opts.periodic, names=("base_pitch",))
         q = np.column_stack([base, joints])
-        # The contact check reads the frames' coordinates base_rates computes anyway (one kinematics pass),
-        # so it runs after: with the pitch's rates given, base_rates raises nothing the check would have.
-        coords = frame_coordinates(len(q))
-        rates = _rates(lm, q, qd, qdd, traj, (p.yd, p.ydd), pitch_always=False, coordinates=coords)
-        residual, worst = coordinate_residuals(coords, traj.phases)
-        pose = BasePose(base=base, residual=residual, worst=worst)
-        del coords
-        _contact_error(pose, traj, opts.contact_tol)
-    else:
-        pitch_rates = None
-        if pitch is not None:
-            if p is None:  # the joints' rates came from the file
-                p = differentiate(t, pitch, periodic=opts.periodic, smooth=opts.smooth, names=("base_pitch",))
-            pitch, pitch_rates = p.y, (p.yd, p.ydd)
-        pose = rebuild_base(lm, joints, traj.phases, pitch=pitch, path=traj.path, rows=traj.rows)
-        q = np.column_stack([pose.base, joints])
-        _contact_error(pose, traj, opts.contact_tol)
-        rates = _rates(lm, q, qd, qdd, traj, pitch_rates, pitch_always=True)
+        # The contact check reads the frames' positions of the rates' kinematics (one pass), block by block
+        # before the solver reaches each block; with the pitch's rates given, the rates raise nothing.
+        pending = CheckedRates(lm, q, qd, qdd, traj, (p.yd, p.ydd), opts.contact_tol)
+        return MotionState(q, pending.v, pending.a, "file", pending=pending)
+    pitch_rates = None  # no base columns: the base rebuilt from the contacts, around the pitch if given
+    if pitch is not None:
+        if p is None:  # the joints' rates came from the file
+            p = differentiate(t, pitch, periodic=opts.periodic, smooth=opts.smooth, names=("base_pitch",))
+        pitch, pitch_rates = p.y, (p.yd, p.ydd)
+    pose = rebuild_base(lm, joints, traj.phases, pitch=pitch, path=traj.path, rows=traj.rows)
+    q = np.column_stack([pose.base, joints])
+    _contact_error(pose, traj, opts.contact_tol)
+    rates = base_rates(
+        lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None, pitch_always=True,
+        rows=traj.rows, path=traj.path,
+    )  # fmt: skip
     correction = (float(rates.v_correction.max()), float(rates.a_correction.max()))
-    source = "file" if base is not None else "contacts"
-    return MotionState(q, rates.v, rates.a, source, float(pose.residual.max()), correction)
+    return MotionState(q, rates.v, rates.a, "contacts", float(pose.residual.max()), correction)
 
 
 def share_arrays(traj: Trajectory, st: MotionState) -> Trajectory:

@@ -11,6 +11,7 @@ muscles on the torso, not a motor's). Without the column the trunk is upright, a
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -53,9 +54,14 @@ def lumbar_rates(t: np.ndarray, q: np.ndarray, opts: IDOptions, cutoff: float | 
 
 
 def trunk_run(
-    lm: LepesModel, traj: Trajectory, state: tuple[np.ndarray, ...], opts: IDOptions, cutoff: float | None
+    lm: LepesModel,
+    traj: Trajectory,
+    state: Callable[[], tuple[np.ndarray, ...]],
+    opts: IDOptions,
+    cutoff: float | None,
 ) -> tuple[Trajectory, TrunkRun | None, list[str]]:
-    """The trunk of the run whose motion is ``traj`` and state (q, v, a) (N, 9); None without a lumbar column.
+    """The trunk of the run whose motion is ``traj`` and state ``state()`` (q, v, a) (N, 9), asked for only
+    when there is a trunk (the base's rates may still be to compute); None without a lumbar column.
 
     Returns:
         (``traj`` with the lumbar column counted as used, the trunk or None, warnings).
@@ -71,7 +77,7 @@ def trunk_run(
     if wearer_torso(lm.params) is None:
         return used, None, [f"{col.column} ignored: the model has no wearer (wearer_mass 0), so no trunk to pitch"]
     ql = lumbar_rates(traj.t, col.q, opts, cutoff, col.column, traj.path)
-    return used, prescribed_trunk(lm, *state, ql), []
+    return used, prescribed_trunk(lm, *state(), ql), []
 
 
 def prescribed_trunk(
