@@ -99,9 +99,10 @@ class IDState:
     Attributes:
         traj, q, v, a, filter_hz, base_source, contact_residual, rate_correction, warnings: as :class:`IDRun`
             (v, a and the two figures as properties: stored as ``*_filling`` and ``*_given``).
-        pending: A base given in the file: its rates, with the contact check, are computed block by block
-            as :meth:`rates` asks for them (the chunks of the solver, in order), so they overlap the writing
-            of the earlier chunks; reading v, a or the figures whole computes them all first.
+        pending: The base's rates from the contacts (with the contact check of a base given in the file),
+            computed block by block as :meth:`rates` asks for them (the chunks of the solver, in order), so
+            they overlap the writing of the earlier chunks; reading v, a or the figures whole computes
+            them all first. None where the rates came whole (measured mode, a planar body).
         grf: Measured loads resampled onto the samples (``distribution="measured"``), else None.
         planar: A planar-body run (:class:`lepes_dyn.pipelines.id_planar.PlanarRun`), solved whole; else None.
         trunk: The wearer's pitching trunk (:class:`lepes_dyn.pipelines.id_trunk.TrunkRun`); None: upright.
@@ -119,7 +120,7 @@ class IDState:
     grf: object = None
     planar: object = None
     trunk: object = None
-    pending: object = None  # a given base's rates, filled block by block (id_state.CheckedRates), else None
+    pending: object = None  # the base's rates from the contacts, filled block by block (id_state.PendingRates)
 
     @property
     def n(self) -> int:

@@ -16,28 +16,33 @@ from ..conventions import JOINTS
 from ..errors import InputError
 from ..io.trajectory import Trajectory
 from ..model.build import LepesModel
-from ..motion.base_motion import RatesStream, base_rates, rebuild_base
+from ..motion.base_motion import RatesStream, rebuild_base
 from ..motion.base_pose import ContactCheck, block_coordinates
 from ..motion.derivatives import Derivatives, differentiate
 from ..motion.filters import lowpass
 from .id_options import IDOptions
 
 
-class CheckedRates:
-    """The base's rates of a base given in the file, computed block by block as the solver reaches
-    them, each block's contacts checked on the frames' positions of the rates' own kinematics, so the
-    rates of later samples are computed while the earlier ones are solved and written.
+class PendingRates:
+    """The base's rates from the contacts, computed block by block as the solver reaches them, so the rates
+    of later samples are computed while the earlier ones are solved and written. With ``tol`` (a base
+    given in the file), each block's contacts are checked first, on the frames' positions of the rates'
+    own kinematics; without (a rebuilt base, checked whole), ``residual`` is its worst residual.
 
     ``v`` and ``a`` (N, 9) hold the joint rates from the start and the base's from ``fill``.
     """
 
-    def __init__(self, lm: LepesModel, q, qd, qdd, traj: Trajectory, pitch_rates, tol: float) -> None:
+    def __init__(
+        self, lm: LepesModel, q, qd, qdd, traj: Trajectory, pitch_rates, tol: float | None, *,
+        pitch_always: bool = False, residual: float = -np.inf,
+    ) -> None:  # fmt: skip
         self.traj, self.tol, self.n = traj, tol, len(q)
-        self.check = ContactCheck(traj.phases)
-        self.worst = -np.inf  # the largest contact residual so far
+        self.check = None if tol is None else ContactCheck(traj.phases)
+        self.worst = residual  # the largest contact residual so far
         self.stream = RatesStream(
-            lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None, rows=traj.rows,
-            path=traj.path, on_block=self._checked,
+            lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None,
+            pitch_always=pitch_always, rows=traj.rows, path=traj.path,
+            on_block=None if self.check is None else self._checked,
         )  # fmt: skip
         self.v, self.a = self.stream.v, self.stream.a
 
@@ -49,10 +54,6 @@ class CheckedRates:
         """
         self.stream.fill(hi)
 
-    @property
-    def done(self) -> bool:
-        return self.stream.filled >= self.n
-
     def correction(self) -> tuple[float, float]:
         """Largest change of a joint velocity and acceleration by the projection, over the samples filled."""
         return float(self.stream.dv.max(initial=0.0)), float(self.stream.da.max(initial=0.0))
@@ -62,8 +63,7 @@ class CheckedRates:
         bad = best > self.tol
         if bad.any():
             k = int(np.argmax(bad))
-            what = ContactCheck.LABELS[label[k]]
-            _refuse(self.traj, lo + k, what, float(best[k]), self.tol)
+            _refuse(self.traj, lo + k, ContactCheck.LABELS[label[k]], float(best[k]), self.tol)
         self.worst = max(self.worst, float(best.max()))
 
 
@@ -75,7 +75,7 @@ class MotionState:
     source: str
     residual: float = 0.0
     correction: tuple[float, float] = (0.0, 0.0)
-    pending: CheckedRates | None = None  # a given base: its rates come block by block (v, a fill as they do)
+    pending: PendingRates | None = None  # the base's rates, block by block (v, a fill as they come)
 
     def whole(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, v, a of every sample (the pending rates filled first)."""
@@ -144,7 +144,7 @@ def motion_state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: floa
         q = np.column_stack([base, joints])
         # The contact check reads the frames' positions of the rates' kinematics (one pass), block by block
         # before the solver reaches each block; with the pitch's rates given, the rates raise nothing.
-        pending = CheckedRates(lm, q, qd, qdd, traj, (p.yd, p.ydd), opts.contact_tol)
+        pending = PendingRates(lm, q, qd, qdd, traj, (p.yd, p.ydd), opts.contact_tol)
         return MotionState(q, pending.v, pending.a, "file", pending=pending)
     pitch_rates = None  # no base columns: the base rebuilt from the contacts, around the pitch if given
     if pitch is not None:
@@ -154,12 +154,12 @@ def motion_state(lm: LepesModel, traj: Trajectory, opts: IDOptions, cutoff: floa
     pose = rebuild_base(lm, joints, traj.phases, pitch=pitch, path=traj.path, rows=traj.rows)
     q = np.column_stack([pose.base, joints])
     _contact_error(pose, traj, opts.contact_tol)
-    rates = base_rates(
-        lm, q, qd, qdd, traj.phases, pitch_rates=pitch_rates, project=traj.qd is None, pitch_always=True,
-        rows=traj.rows, path=traj.path,
-    )  # fmt: skip
-    correction = (float(rates.v_correction.max()), float(rates.a_correction.max()))
-    return MotionState(q, rates.v, rates.a, "contacts", float(pose.residual.max()), correction)
+    # The rates are local in time: block by block too. After the rebuild, which raised for any sample whose
+    # contacts leave the pose (so the pitch) undetermined, they raise nothing.
+    pending = PendingRates(
+        lm, q, qd, qdd, traj, pitch_rates, None, pitch_always=True, residual=float(pose.residual.max())
+    )
+    return MotionState(q, pending.v, pending.a, "contacts", pending=pending)
 
 
 def share_arrays(traj: Trajectory, st: MotionState) -> Trajectory:
