@@ -23,6 +23,10 @@ Per case, measured in this run:
 - ``solver``: ``solve_inverse_dynamics`` (min-torque, contact check on, the batched solver) on the
   very (q, v, a, phases) the pipeline built, in this process, wall and CPU time (process_time).
 
+Each case runs ``--repeat`` pairs (default 3), the solver right after each command: the host's speed
+drifts from minute to minute on a shared VM (the same solver call has taken 2.8-4.2 s at 1e6), so the
+ratios are the medians of the paired ratios (their range is kept), the figures medians of the runs.
+
 The goal is in wall time (what a user waits for; the command uses both cores, the solver one), which
 depends on the machine's load: run it on an idle machine (the load average is recorded per case).
 CPU times (user + system of all threads) are reported beside it. Results go to
@@ -34,6 +38,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -122,6 +127,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="1e4,1e5,1e6", help="comma-separated sample counts")
     ap.add_argument("--kinds", default="base,nobase")
+    ap.add_argument("--repeat", type=int, default=3, help="pairs (command, then solver) per case; medians reported")
     ap.add_argument("--out", default=str(HERE / "results_e2e.json"))
     ap.add_argument("--write-inputs", metavar="DIR", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -139,17 +145,27 @@ def main() -> None:
             for n in sizes:
                 src = folder / f"{kind}_{n}.csv"
                 load0 = os.getloadavg()[0]
-                e2e = run_cli(src, folder / "out.csv")
-                solver = run_solver(src)
+                pairs = []  # the solver right after each command: a paired ratio follows the host's drift
+                for _ in range(args.repeat):
+                    e2e = run_cli(src, folder / "out.csv")
+                    out_mb = (folder / "out.csv").stat().st_size / 1e6
+                    (folder / "out.csv").unlink()
+                    (folder / "out.json").unlink()
+                    pairs.append((e2e, run_solver(src)))
+                e2e, solver = (_median([p[i] for p in pairs]) for i in (0, 1))
+                ratio = {k: [e[f"{k}_s"] / s[f"{k}_s"] for e, s in pairs] for k in ("wall", "cpu")}
                 row = {
                     "kind": kind,
                     "samples": n,
                     "file_mb": src.stat().st_size / 1e6,
-                    "out_mb": (folder / "out.csv").stat().st_size / 1e6,
+                    "out_mb": out_mb,
                     "e2e": e2e,
                     "solver": solver,
-                    "e2e_vs_solver_cpu": e2e["cpu_s"] / solver["cpu_s"],
-                    "e2e_vs_solver_wall": e2e["wall_s"] / solver["wall_s"],
+                    "pairs": [{"e2e": e, "solver": s} for e, s in pairs],
+                    "e2e_vs_solver_cpu": statistics.median(ratio["cpu"]),
+                    "e2e_vs_solver_wall": statistics.median(ratio["wall"]),
+                    "e2e_vs_solver_cpu_range": [min(ratio["cpu"]), max(ratio["cpu"])],
+                    "e2e_vs_solver_wall_range": [min(ratio["wall"]), max(ratio["wall"])],
                     "rss_vs_file": e2e["peak_rss_mb"] / (src.stat().st_size / 2**20),  # both in MiB
                     "e2e_cpu_us_per_sample": 1e6 * e2e["cpu_s"] / n,
                     "loadavg": os.getloadavg()[0],
@@ -161,17 +177,21 @@ def main() -> None:
                     f"cpu {e2e['cpu_s']:7.2f} s rss {e2e['peak_rss_mb']:7.0f} MB | "
                     f"solver wall {solver['wall_s']:6.2f} s cpu {solver['cpu_s']:6.2f} s | "
                     f"wall ratio {row['e2e_vs_solver_wall']:5.2f} cpu ratio {row['e2e_vs_solver_cpu']:5.2f} "
-                    f"rss/file {row['rss_vs_file']:5.2f} | load {row['loadavg']:.1f}",
+                    f"rss/file {row['rss_vs_file']:5.2f} | load {row['loadavg']:.1f} | paired wall ratios "
+                    + " ".join(f"{r:.2f}" for r in ratio["wall"]),
                     flush=True,
                 )
-                (folder / "out.csv").unlink()
-                (folder / "out.json").unlink()
                 src.unlink()
     summary = summarise(rows)
     for line in summary["lines"]:
         print(line)
     Path(args.out).write_text(json.dumps({"goals": GOALS, "cases": rows, "summary": summary}, indent=2) + "\n")
     print(f"wrote {args.out}")
+
+
+def _median(runs: list[dict]) -> dict:
+    """Each figure's median over repeated runs."""
+    return {k: statistics.median(r[k] for r in runs) for k in runs[0]}
 
 
 def summarise(rows: list[dict]) -> dict:
