@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -75,6 +77,8 @@ def test_phase_sequence_is_the_tuple_it_codes():
         PhaseSequence([Phase("flat", "flat")], np.array([0, 1]))
     with pytest.raises(ValueError):  # read-only: a view of the reader's codes cannot be changed through it
         seq.codes[0] = 0
+    again = pickle.loads(pickle.dumps(seq))  # a sweep's worker may receive it: equal, and still read-only
+    assert again == seq and not again.codes.flags.writeable
 
 
 def test_coded_phases_give_the_codes_of_the_plain_sequence():

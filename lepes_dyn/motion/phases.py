@@ -146,5 +146,8 @@ class PhaseSequence(Sequence):
     def __hash__(self) -> int:
         return hash(tuple(self))
 
+    def __reduce__(self) -> tuple:  # rebuilt through __init__: the copy's codes are read-only too
+        return PhaseSequence, (self.distinct, self.codes)
+
     def __repr__(self) -> str:
         return f"PhaseSequence({len(self)} samples of {', '.join(p.name for p in self.distinct)})"
