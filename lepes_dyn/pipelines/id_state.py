@@ -4,6 +4,10 @@ Filtered angles and their rates (from the file, or one spline for the joints and
 together), then the base: from the file (its rates by spline in measured mode, else from the
 contacts) or rebuilt from the contacts (:mod:`lepes_dyn.motion.base_motion`). Used by
 :func:`lepes_dyn.pipelines.id_run.prepare`.
+
+The base's rates from the contacts (and the contact check of a base from the file) are local in
+time: they are left pending (:class:`PendingRates`) and computed block by block as the solver's
+chunks reach them, beside the writing of the earlier chunks.
 """
 
 from __future__ import annotations
