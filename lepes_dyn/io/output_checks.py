@@ -40,9 +40,7 @@ def check_finite(table: Mapping[str, np.ndarray | Sequence[str]]) -> None:
         if name in ("phase", "status") or is_text(col):
             continue
         x = np.asarray(col, dtype=float)
-        with np.errstate(over="ignore", invalid="ignore"):  # an overflow only sends the column to the full check
-            total = np.sum(x)
-        if math.isfinite(total):  # one pass for the usual column: a NaN or an infinity would make the sum one
+        if all_finite(x):  # the usual column, in one pass
             continue
         if infeasible is None:
             infeasible = _infeasible(status)
@@ -54,6 +52,13 @@ def check_finite(table: Mapping[str, np.ndarray | Sequence[str]]) -> None:
         if bad.any():
             k = int(np.argmax(bad))
             raise InternalError(f"column {name}, sample {k}: {x[k]} is not a finite number (a failure of lepes)")
+
+
+def all_finite(x: np.ndarray) -> bool:
+    """No NaN or infinity in x, in one pass: any of them makes the sum NaN or infinite (a sum that only
+    overflows answers False, and the caller's exact check decides)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return math.isfinite(np.sum(x))
 
 
 def _infeasible(status: Sequence[str] | None) -> np.ndarray:

@@ -40,7 +40,7 @@ class PendingRates:
         self, lm: LepesModel, q, qd, qdd, traj: Trajectory, pitch_rates, tol: float | None, *,
         pitch_always: bool = False, residual: float = -np.inf,
     ) -> None:  # fmt: skip
-        self.traj, self.tol, self.n = traj, tol, len(q)
+        self.traj, self.tol = traj, tol
         self.check = None if tol is None else ContactCheck(traj.phases)
         self.worst = residual  # the largest contact residual so far
         self.stream = RatesStream(

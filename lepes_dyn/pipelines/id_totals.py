@@ -3,12 +3,12 @@ gathered chunk by chunk as the run streams (:func:`lepes_dyn.pipelines.id_run.ch
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 
 import numpy as np
 
 from ..conventions import JOINTS
+from ..io.output_checks import all_finite
 
 
 class Totals:
@@ -40,7 +40,7 @@ class Totals:
         tau = np.asarray(result.tau)  # type: ignore[attr-defined]
         pw = np.abs(np.asarray(power))
         res = np.asarray(result.residual, dtype=float)  # type: ignore[attr-defined]
-        if len(tau) and all(map(_all_finite, (tau, pw, res))):  # every sample solved: no masks needed
+        if len(tau) and all(map(all_finite, (tau, pw, res))):  # every sample solved: no masks needed
             self.peak_tau = np.maximum(self.peak_tau, np.abs(tau).max(axis=0))
             self.sumsq_tau += np.einsum("ij,ij->j", tau, tau)
             self.count_tau += len(tau)
@@ -87,9 +87,3 @@ class Totals:
         """As :meth:`IDResult.residual_max_abs`, over every sample taken in."""
         peak = np.where(np.isfinite(self.residual), self.residual, np.nan)
         return dict(zip(("Fx_N", "Fz_N", "My_N_m"), (float(x) for x in peak), strict=True))
-
-
-def _all_finite(x: np.ndarray) -> bool:
-    """No NaN or infinity in x, in one pass (a finite sum says so; an overflow only takes the long way)."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        return math.isfinite(np.sum(x))
