@@ -104,3 +104,27 @@ def test_default_torque_bounds_are_the_urdf_effort_limits():
     limits = build_model(params).model.effortLimit[3:]
     assert_close(default_max_torque(params), limits, atol=1e-12)
     assert default_max_torque(params.replace({"wearer_mass": 75.0})) == (None,) * 6
+
+
+def test_the_parametric_twins_fed_a_models_numbers_are_pinocchios(rng):
+    """The reusable NLP's dynamics (masses, centres of mass, inertias and armature as an input) built from
+    one model and fed another model of the same tree (a payload, another wearer mass): that model's
+    ``pin.rnea`` less ``J^T lambda``, and its centre of mass and rates (``pin.centerOfMass``)."""
+    from lepes_dyn.gait.optimal.dynamics import PlanarBodies, build_parametric, inertial_vector
+
+    for built_from, fed in ((MODELS["exo"], MODELS["exo+payload"]), (MODELS["wearer"], MODELS["wearer+payload"])):
+        pdyn = build_parametric(PlanarBodies.of(build_model(Params.default().replace(built_from)).model))
+        model = build_model(Params.default().replace(fed)).model
+        dyn, data = build_dynamics(model), model.createData()
+        pi = inertial_vector(PlanarBodies.of(model))
+        assert float(pdyn.total_mass(pi)) == pytest.approx(sum(i.mass for i in model.inertias), rel=1e-14)
+        for q, v, a in _states(rng, 4):
+            lam = rng.normal(0, 300, 2 * len(POINTS))
+            expected = pin.rnea(model, data, q, v, a) - np.array(dyn.jacobian(q)).T @ lam
+            got = np.array(pdyn.eom(q, v, a, np.zeros(6), lam, pi)).ravel()
+            assert_close(got, expected, atol=TOL * max(1.0, np.max(np.abs(expected))), what="eom")
+            pin.centerOfMass(model, data, q, v, a)
+            c, cd, cdd = (np.array(x).ravel() for x in pdyn.com_motion(q, v, a, pi))
+            assert_close(c, data.com[0][[0, 2]], atol=TOL, what="com")
+            assert_close(cd, data.vcom[0][[0, 2]], atol=TOL, what="com velocity")
+            assert_close(cdd, data.acom[0][[0, 2]], atol=TOL * 100, what="com acceleration")

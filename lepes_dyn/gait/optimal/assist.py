@@ -154,14 +154,15 @@ def motor_smooth(d: DriveTrain, ta: _E, qd: _E, qdd: _E, p_smooth: float, tanh: 
     return tau_m
 
 
-def add_drive_trains(add: AddRows, assist: AssistOCP, weights: np.ndarray, V: ca.MX, A: ca.MX, TA: ca.MX) -> None:
+def add_drive_trains(add: AddRows, assist: AssistOCP, weights: ca.MX | ca.DM, V: ca.MX, A: ca.MX, TA: ca.MX) -> None:
     """The drive-train rows at every knot and the RMS row over the cycle (module docstring).
 
     Args:
         add: ``add(expr, lo, hi, name)`` of :func:`lepes_dyn.gait.optimal.problem.build_problem`.
-        weights: (N,) trapezoidal weights of the knots (cycle fractions, sum 1). V, A: (9, N). TA: (4, N) [N m].
+        weights: (1, N) trapezoidal weights of the knots (cycle fractions, sum 1; the NLP's parameters). V, A: (9, N).
+            TA: (4, N) [N m].
     """
-    w = ca.DM(weights).T
+    w = weights
     for row, (d, i) in enumerate(zip(assist.drives, JOINT_INDEX, strict=True)):
         qd, qdd, ta = V[3 + i, :], A[3 + i, :], TA[row, :]
         mot, gen, _ = motor_branches(d, ta, qd, qdd)
@@ -180,9 +181,10 @@ def add_drive_trains(add: AddRows, assist: AssistOCP, weights: np.ndarray, V: ca
             add(ca.dot(w, sm**2), -np.inf, cap, f"{d.joint} mean square motor torque [N^2 m^2]")
 
 
-def electrical_power(assist: AssistOCP, weights: np.ndarray, V: ca.MX, A: ca.MX, TA: ca.MX) -> ca.MX:
-    """Mean electrical power of the four drives over the cycle [W] (smoothed tau_m, R_hot)."""
-    w = ca.DM(weights).T
+def electrical_power(assist: AssistOCP, weights: ca.MX | ca.DM, V: ca.MX, A: ca.MX, TA: ca.MX) -> ca.MX:
+    """Mean electrical power of the four drives over the cycle [W] (smoothed tau_m, R_hot); ``weights`` as
+    :func:`add_drive_trains`'."""
+    w = weights
     total = ca.MX(0.0)  # the same expression as from 0.0: CasADi drops the zero term
     for row, (d, i) in enumerate(zip(assist.drives, JOINT_INDEX, strict=True)):
         qd, qdd = V[3 + i, :], A[3 + i, :]

@@ -34,6 +34,7 @@ agree by construction).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -99,6 +100,7 @@ class PlanarBodies:
         return cls(chain, mass, com, iyy, np.array(model.armature, dtype=float), float(-g[2]))
 
 
+_QVA = ("q", "v", "a")
 _PerJoint = dict[int, ca.SX]
 """One expression per joint id."""
 
@@ -133,20 +135,64 @@ def _forward(
     return th, ox, oz, w, al, ax, az
 
 
-def rnea_expr(b: PlanarBodies, q: ca.SX, v: ca.SX, a: ca.SX) -> ca.SX:
-    """Generalized forces M a + h (nv,) [N, N, N m, N m ...] (armature included)."""
+@dataclass(frozen=True)
+class Inertial:
+    """The numbers the equations of motion multiply by, per joint id: floats, or CasADi symbols for an NLP built
+    once and solved for many models of one tree (:func:`build_parametric`).
+
+    Attributes:
+        mass, com_x, com_z, inertia_yy: Per joint id (index 0, the universe, unused) [kg, m, m, kg m^2].
+        armature: (nv,) [kg m^2]. total: The model's mass [kg].
+    """
+
+    mass: list[Any]
+    com_x: list[Any]
+    com_z: list[Any]
+    inertia_yy: list[Any]
+    armature: Any
+    total: Any
+
+    @classmethod
+    def of(cls, b: PlanarBodies) -> Inertial:
+        """The model's own numbers (the expressions :func:`build_dynamics` bakes in)."""
+        mass = [float(m) for m in b.mass]
+        com = [tuple(float(c) for c in row) for row in b.com]
+        return cls(
+            mass, [c[0] for c in com], [c[1] for c in com], [float(i) for i in b.inertia_yy], ca.DM(b.armature),
+            float(np.sum(b.mass)),
+        )  # fmt: skip
+
+    @classmethod
+    def symbolic(cls, b: PlanarBodies) -> tuple[Inertial, ca.SX]:
+        """Symbols in the layout of :func:`inertial_vector`, and their vector."""
+        n, nv = len(b.mass), b.chain.nv
+        pi = ca.SX.sym("inertial", 4 * n + nv)
+        part = [[pi[k * n + j] for j in range(n)] for k in range(4)]
+        arm = pi[4 * n :]
+        return cls(part[0], part[1], part[2], part[3], arm, ca.sum1(pi[1:n])), pi
+
+
+def inertial_vector(b: PlanarBodies) -> np.ndarray:
+    """The values of :meth:`Inertial.symbolic`'s vector: mass, com x, com z, I_yy per joint id, then the armature."""
+    return np.concatenate([b.mass, b.com[:, 0], b.com[:, 1], b.inertia_yy, b.armature])
+
+
+def rnea_expr(b: PlanarBodies, q: ca.SX, v: ca.SX, a: ca.SX, inertial: Inertial | None = None) -> ca.SX:
+    """Generalized forces M a + h (nv,) [N, N, N m, N m ...] (armature included); ``inertial``: the numbers to
+    multiply by (None: the model's)."""
     ch = b.chain
     n = len(ch.parent)
+    k = Inertial.of(b) if inertial is None else inertial
     th, ox, oz, w, al, ax, az = _forward(b, q, a, v)
     fx, fz, mom = {}, {}, {}
     for j in range(n - 1, 0, -1):
-        rcx, rcz = _rot(th[j], *b.com[j])
+        rcx, rcz = _rot(th[j], k.com_x[j], k.com_z[j])
         cx, cz = _cross_w(al[j], rcx, rcz)
         acx = ax[j] + cx - w[j] ** 2 * rcx
         acz = az[j] + cz - w[j] ** 2 * rcz
-        fx[j], fz[j] = b.mass[j] * acx, b.mass[j] * acz
-        mom[j] = b.inertia_yy[j] * al[j] + _moment(rcx, rcz, fx[j], fz[j])
-        for c in (k for k in range(j + 1, n) if ch.parent[k] == j):
+        fx[j], fz[j] = k.mass[j] * acx, k.mass[j] * acz
+        mom[j] = k.inertia_yy[j] * al[j] + _moment(rcx, rcz, fx[j], fz[j])
+        for c in (i for i in range(j + 1, n) if ch.parent[i] == j):
             fx[j] += fx[c]
             fz[j] += fz[c]
             mom[j] += mom[c] + _moment(ox[c] - ox[j], oz[c] - oz[j], fx[c], fz[c])
@@ -154,7 +200,7 @@ def rnea_expr(b: PlanarBodies, q: ca.SX, v: ca.SX, a: ca.SX) -> ca.SX:
     for j in range(2, n):
         out[ch.vidx[j]] = ch.sign[j] * mom[j]
     gen = ca.vertcat(*out)
-    with_armature: ca.SX = gen + ca.DM(b.armature) * a
+    with_armature: ca.SX = gen + k.armature * a
     return with_armature
 
 
@@ -169,16 +215,17 @@ def point_expr(b: PlanarBodies, q: ca.SX, frames: tuple[str, ...] = POINTS) -> c
     return ca.vertcat(*out)
 
 
-def com_expr(b: PlanarBodies, q: ca.SX) -> ca.SX:
-    """Centre of mass (x, z) of the whole model [m]."""
+def com_expr(b: PlanarBodies, q: ca.SX, inertial: Inertial | None = None) -> ca.SX:
+    """Centre of mass (x, z) of the whole model [m]; ``inertial`` as :func:`rnea_expr`'s."""
+    k = Inertial.of(b) if inertial is None else inertial
     th, ox, oz, *_ = _forward(b, q, None, None)
     mx = mz = ca.SX(0.0)  # the same expressions as from 0.0: CasADi drops the zero term
     for j in range(1, len(b.chain.parent)):
-        rx, rz = _rot(th[j], *b.com[j])
-        mx += b.mass[j] * (ox[j] + rx)
-        mz += b.mass[j] * (oz[j] + rz)
-    total = float(np.sum(b.mass))
-    return ca.vertcat(mx / total, mz / total)
+        rx, rz = _rot(th[j], k.com_x[j], k.com_z[j])
+        mx += k.mass[j] * (ox[j] + rx)
+        mz += k.mass[j] * (oz[j] + rz)
+    com: ca.SX = ca.vertcat(mx / k.total, mz / k.total)
+    return com
 
 
 @dataclass(frozen=True)
@@ -204,6 +251,7 @@ class Dynamics:
             None without a torso.
         trunk_com: (q, v, a, pitch) -> the centre of mass of the model *with the torso pitched*: position [m],
             velocity [m/s], acceleration [m/s^2] (x, z each); the collocated quantity with a trunk. None without.
+        torso: The torso they were built with (None: none).
     """
 
     bodies: PlanarBodies
@@ -220,6 +268,7 @@ class Dynamics:
     total_mass: float
     trunk: ca.Function | None = None
     trunk_com: ca.Function | None = None
+    torso: Torso | None = None
 
     @property
     def nv(self) -> int:
@@ -238,30 +287,34 @@ def trunk_function(torso: Torso, gravity: float) -> ca.Function:
     return ca.Function("trunk", [q, v, a, phi], [bias, tau], ["q", "v", "a", "pitch"], ["bias", "tau_lumbar"])
 
 
-def trunk_com_function(torso: Torso, b: PlanarBodies) -> ca.Function:
+def trunk_com_function(torso: Torso, b: PlanarBodies, inertial: tuple[Inertial, ca.SX] | None = None) -> ca.Function:
     """(q, v, a, pitch) -> (c, cd, cdd) of the whole model with the torso at its prescribed pitch.
 
     The model's rigid centre of mass moved by the torso's share: ``c + (m_t / M) (p_C - p_C,upright)``,
     and likewise for the rates (:func:`lepes_dyn.dynamics.trunk.torso_motion` for p_C and its rates).
+    ``inertial``: symbols and their vector (:meth:`Inertial.symbolic`), an input after the pitch; None: the model's.
     """
     nv = b.chain.nv
     q, v, a = ca.SX.sym("q", nv), ca.SX.sym("v", nv), ca.SX.sym("a", nv)
     phi = ca.SX.sym("pitch", 3)
-    c = com_expr(b, q)
+    k = Inertial.of(b) if inertial is None else inertial[0]
+    c = com_expr(b, q, k)
     Jc = ca.jacobian(c, q)
     cd = Jc @ v
     cdd = Jc @ a + ca.jtimes(cd, q, v)
     base = tuple(tuple(x[k] for k in range(N_BASE)) for x in (q, v, a))
     pitched = torso_motion(torso, base, (phi[0] - q[2], phi[1] - v[2], phi[2] - a[2]), ca.cos, ca.sin)
     rigid = torso_motion(torso, base, (0.0, 0.0, 0.0), ca.cos, ca.sin)
-    share = torso.mass / float(np.sum(b.mass))
+    share = torso.mass / k.total
 
     def moved(key: str) -> ca.SX:
         shift: ca.SX = ca.vertcat(*(share * (p - r) for p, r in zip(pitched[key], rigid[key], strict=True)))
         return shift
 
     out = [c + moved("p"), cd + moved("v"), cdd + moved("a")]
-    return ca.Function("trunk_com", [q, v, a, phi], out, ["q", "v", "a", "pitch"], ["c", "cd", "cdd"])
+    if inertial is not None:
+        return ca.Function("trunk_com", [q, v, a, phi, inertial[1]], out, [*_QVA, "pitch", "pi"], ["c", "cd", "cdd"])
+    return ca.Function("trunk_com", [q, v, a, phi], out, [*_QVA, "pitch"], ["c", "cd", "cdd"])
 
 
 def build_dynamics(model: pin.Model, torso: Torso | None = None) -> Dynamics:
@@ -300,4 +353,46 @@ def build_dynamics(model: pin.Model, torso: Torso | None = None) -> Dynamics:
         total_mass=float(np.sum(b.mass)),
         trunk=None if torso is None else trunk_function(torso, b.gravity),
         trunk_com=None if torso is None else trunk_com_function(torso, b),
+        torso=torso,
+    )
+
+
+@dataclass(frozen=True)
+class ParametricDynamics:
+    """The Functions an NLP needs, with the model's inertial numbers as their last input ``pi``
+    (:func:`inertial_vector`), so that one NLP serves every model of the same tree (payloads, wearer masses).
+
+    Attributes:
+        eom: (q, v, a, tau, lam, pi) -> as :attr:`Dynamics.eom`. com_motion: (q, v, a, pi) -> as
+            :attr:`Dynamics.com_motion`. trunk_com: (q, v, a, pitch, pi) -> as :attr:`Dynamics.trunk_com`; None
+            without a torso. total_mass: pi -> the model's mass [kg]. pi_size: The length of pi.
+    """
+
+    eom: ca.Function
+    com_motion: ca.Function
+    trunk_com: ca.Function | None
+    total_mass: ca.Function
+    pi_size: int
+
+
+def build_parametric(b: PlanarBodies, torso: Torso | None = None) -> ParametricDynamics:
+    """:class:`ParametricDynamics` of a planar tree (:attr:`Dynamics.bodies`): its placements and axes fixed, its
+    masses, centres of mass, inertias and armature symbols; the torso's numbers (the wearer's) stay fixed."""
+    k, pi = Inertial.symbolic(b)
+    nv = b.chain.nv
+    q, v, a = ca.SX.sym("q", nv), ca.SX.sym("v", nv), ca.SX.sym("a", nv)
+    tau = ca.SX.sym("tau", nv - N_BASE)
+    lam = ca.SX.sym("lam", 2 * len(POINTS))
+    J = ca.jacobian(point_expr(b, q), q)
+    eom = rnea_expr(b, q, v, a, k) - J.T @ lam - ca.vertcat(ca.DM.zeros(N_BASE), tau)
+    c = com_expr(b, q, k)
+    Jc = ca.jacobian(c, q)
+    cd = Jc @ v
+    cdd = Jc @ a + ca.jtimes(cd, q, v)
+    return ParametricDynamics(
+        eom=ca.Function("eom", [q, v, a, tau, lam, pi], [eom], [*_QVA, "tau", "lam", "pi"], ["res"]),
+        com_motion=ca.Function("com_motion", [q, v, a, pi], [c, cd, cdd], [*_QVA, "pi"], ["c", "cd", "cdd"]),
+        trunk_com=None if torso is None else trunk_com_function(torso, b, (k, pi)),
+        total_mass=ca.Function("total_mass", [pi], [k.total], ["pi"], ["mass"]),
+        pi_size=int(pi.shape[0]),
     )

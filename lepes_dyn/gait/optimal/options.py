@@ -139,6 +139,11 @@ class OCPOptions:
         assist: The designed assistance (:mod:`lepes_dyn.gait.optimal.assist`: actuator torques as unknowns
             under the drive trains' limits, the wearer's effort in the objective); None (the default): no
             split, the problem as without it.
+        reuse: Build the NLP with the case's numbers (the model's inertial data, the stride, the knots, the
+            reference, the trunk's pitch) as its parameters and keep IPOPT's solver for the next problem of the
+            same structure in this process (a sweep: most of a case's cost is that build). Its solution agrees
+            with the default's to the solver's tolerance, not bit for bit; with the same inputs it is the same
+            whichever case built the solver. False (the default): the numbers are constants of a new NLP.
     """
 
     nodes: int = 50
@@ -150,6 +155,7 @@ class OCPOptions:
     max_iter: int = 500
     barrier: tuple[str, ...] = ("adaptive", "monotone")
     assist: AssistOCP | None = None
+    reuse: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.nodes, int | np.integer):

@@ -206,7 +206,7 @@ def solve_ocp(lm: LepesModel, gait_options: GaitOptions, options: OCPOptions | N
         # A fallback gets FALLBACK_ITER times the iterations: the monotone update is slower but steady.
         solver = prob.solver(strategy, options.max_iter * (1 if attempt == 0 else FALLBACK_ITER))
         t1, c1 = time.perf_counter(), time.process_time()
-        sol = solver(x0=x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
+        sol = solver(x0=x0, p=prob.p, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
         t2, c2 = time.perf_counter(), time.process_time()
         build, solve, build_cpu, solve_cpu = build + t1 - t0, solve + t2 - t1, build_cpu + c1 - c0, solve_cpu + c2 - c1
         t0, c0 = t2, c2
