@@ -15,7 +15,9 @@ Two workloads, each on the three executors:
   started from; its ``lepes_dyn`` and ``cli`` extracted with ``git archive``), both at the same time so
   that both see the same load. CPU per case: the user + system time of the sweep process and its workers
   (``wait4``) over the 24 cases, so the NLP builds, the workers' start-up and the parent are all counted; the mean
-  ``cpu_s`` inside a case (NLP build and solve).
+  ``cpu_s`` inside a case (NLP build and solve). Goal (issue 27): this checkout's CPU per case <= 0.40 of the
+  baseline's in the same run. Both run the example's cases with the outputs both codes name (the baseline
+  predates the Wh columns); every case computes all its outputs either way.
 
 Each timed sweep runs into a fresh folder after a warm-up sweep of other cases on the same
 executor, so the workers' start-up (spawn, imports, first model build) is not counted: the figure
@@ -175,12 +177,29 @@ def _optimal_start(ref: str | None, tmp: Path) -> dict:
         subprocess.run(["tar", "-x", "-C", str(code)], input=archive, check=True)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(code), str(code / "cli")])}
     out = tmp / f"optimal-{ref or 'here'}"
-    cmd = [sys.executable, "-m", "lepes_cli.main", "sweep", "run", str(ROOT / "examples" / "sweep_optimal.yaml")]
+    cmd = [sys.executable, "-m", "lepes_cli.main", "sweep", "run", str(_common_spec(tmp))]
     proc = subprocess.Popen(
         [*cmd, "-o", str(out), "--workers", "2"], env=env, cwd=tmp,
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     return {"proc": proc, "ref": ref, "out": out, "t0": time.perf_counter(), "load0": os.getloadavg()[0]}
+
+
+def _common_spec(tmp: Path) -> Path:
+    """examples/sweep_optimal.yaml's cases with outputs that both codes name alike (the baseline predates the
+    Wh columns and the Pareto front on them); every case computes all its outputs either way."""
+    import yaml
+
+    path = tmp / "sweep_optimal_common.yaml"
+    if not path.exists():
+        spec = yaml.safe_load((ROOT / "examples" / "sweep_optimal.yaml").read_text())
+        common = {
+            "fixed": spec["fixed"],
+            "axes": spec["axes"],
+            "outputs": ["peak_abs_tau_*", "rms_tau_*", "solver_status"],
+        }
+        path.write_text(yaml.safe_dump(common, sort_keys=False))
+    return path
 
 
 def _optimal_finish(run: dict) -> dict:
@@ -226,6 +245,11 @@ def main() -> None:
             doc["real"] = _workload("real", args.real_cases, 1, args.samples, Path(tmp))
         if args.only in (None, "optimal"):
             doc["optimal"] = _optimal(args.baseline, Path(tmp))
+            runs = doc["optimal"]
+            doc["goals"]["optimal_cpu_per_case_vs_baseline"] = "<= 0.40"
+            doc["optimal_cpu_per_case_vs_baseline"] = (
+                runs["this"]["cpu_per_case_s"] / runs["baseline"]["cpu_per_case_s"]
+            )
     doc["machine"] = {"cpus": os.cpu_count(), "load_avg_1_5_15": os.getloadavg(), "python": platform.python_version()}
     doc["tiny_samples_per_cycle"] = args.samples
     args.out.write_text(json.dumps(doc, indent=1) + "\n")
@@ -238,6 +262,8 @@ def main() -> None:
             f"{run['wall_s']:.1f} s wall, CPU per case {run['cpu_per_case_s']:.2f} s (all processes), "
             f"{run['cpu_inside_case_s']:.2f} s inside a case"
         )
+    if "optimal" in doc:
+        print(f"optimal: CPU per case {doc['optimal_cpu_per_case_vs_baseline']:.2f} of the baseline's (goal <= 0.40)")
 
 
 if __name__ == "__main__":

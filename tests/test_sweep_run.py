@@ -96,8 +96,8 @@ def test_grid_equals_the_eight_single_lepes_gait_runs(grid_run, tmp_path):
         assert row["elec_energy_per_km_Wh"] == pytest.approx(per_km, rel=1e-8)
 
 
-def _assert_ratings_equal(row: dict, side: dict) -> None:
-    """Every rating margin of the row equals the sidecar's motor_ratings of the same `lepes gait` run."""
+def _assert_ratings_equal(row: dict, side: dict, rel: float = 1e-9) -> None:
+    """Every rating margin of the row equals the sidecar's motor_ratings of the same `lepes gait` run (to ``rel``)."""
     ratings = side["motor_ratings"]
     margins = []
     for joint, checks in ratings["checks"].items():
@@ -105,9 +105,9 @@ def _assert_ratings_equal(row: dict, side: dict) -> None:
             got = row[f"margin_{c['key']}_{joint}"]  # not rated: NaN in a case, an empty cell (None) in the table
             assert (got is None or got != got) == (c["margin"] is None), (c, joint)
             if c["margin"] is not None:
-                assert got == pytest.approx(c["margin"], rel=1e-9), (c, joint)
+                assert got == pytest.approx(c["margin"], rel=rel), (c, joint)
             margins += [] if c["margin"] is None else [c["margin"]]
-    assert row["worst_rating_margin"] == pytest.approx(min(margins), rel=1e-9)
+    assert row["worst_rating_margin"] == pytest.approx(min(margins), rel=rel)
     assert row["rating_violations"] == "; ".join(ratings["violations"])
 
 
@@ -332,15 +332,16 @@ def test_local_workers_run_one_blas_thread_each_and_the_parent_keeps_its_environ
     assert os.environ.get("OPENBLAS_NUM_THREADS") == before
 
 
-def _single_run_matches(row: dict, args: list[str], folder: Path) -> dict:
-    """Run `lepes gait ARGS` (writing into folder) and check the row's joint peaks and RMS against its sidecar."""
+def _single_run_matches(row: dict, args: list[str], folder: Path, tol: float = 1e-9) -> dict:
+    """Run `lepes gait ARGS` (writing into folder) and check the row's joint peaks and RMS against its sidecar
+    (to ``tol`` [N m])."""
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     side = json.loads((folder / "gait.json").read_text())
     summary = {r["joint"]: r for r in side["summary"] if r["phase"] == "all"}
     for joint in JOINTS:
-        assert row[f"peak_abs_tau_{joint}"] == pytest.approx(summary[joint]["peak_abs_tau"], abs=1e-9)
-        assert row[f"rms_tau_{joint}"] == pytest.approx(summary[joint]["rms_tau"], abs=1e-9)
+        assert row[f"peak_abs_tau_{joint}"] == pytest.approx(summary[joint]["peak_abs_tau"], abs=tol)
+        assert row[f"rms_tau_{joint}"] == pytest.approx(summary[joint]["rms_tau"], abs=tol)
     return side
 
 
@@ -422,10 +423,36 @@ def test_something_that_is_not_a_dask_scheduler_is_one_line(tmp_path):
 
 
 def test_an_optimal_gait_case_equals_lepes_gait_method_optimal(tmp_path):
+    """A case solves the reusable NLP (its numbers as parameters, ``OCPOptions.reuse``), ``lepes gait`` the NLP
+    of its constants: the same problem, converged to IPOPT's tol 1e-9 on the scaled problem each, so they agree
+    to 1e-5 N m (a millionth of the exoskeleton's torque scale M g 0.1 m, about 30 N m), not bit for bit."""
     inputs = {"nodes": 20, "cadence": 100.0}  # method optimal: lepes gait's default
     row = sweep_case.run_case(inputs)
     assert row["status"] == "ok", row["error"]
-    side = _single_run_matches(row, ["gait", "-o", str(tmp_path), "--nodes", "20", "--cadence", "100"], tmp_path)
+    args = ["gait", "-o", str(tmp_path), "--nodes", "20", "--cadence", "100"]
+    side = _single_run_matches(row, args, tmp_path, tol=1e-5)
     assert row["solver_status"] == side["solver"]["status"] == "Solve_Succeeded"
     assert row["n_samples"] == 20
-    _assert_ratings_equal(row, side)
+    _assert_ratings_equal(row, side, rel=1e-6)
+
+
+def test_optimal_cases_give_the_same_table_whichever_worker_solved_what_before(tmp_path, identity):
+    """Optimal-gait cases reuse a worker's IPOPT solver across cases of one structure (``OCPOptions.reuse``):
+    one worker runs all four cases on one solver, two workers each build their own and take the cases in
+    whatever order they free up, and one worker takes them in the reverse order (the axes' values reversed).
+    The tables are identical to the last bit: a reused solver gives what a fresh one gives
+    (tests/test_ocp_reuse.py)."""
+    axes = {"cadence": [100, 110], "payload": [0, 10]}
+    runs = {"one": (1, axes), "two": (2, axes), "reversed": (1, {k: v[::-1] for k, v in axes.items()})}
+    tables = {}
+    for name, (workers, order) in runs.items():
+        data = {"fixed": {"method": "optimal", "nodes": 20}, "axes": order}
+        with open_executor(workers=workers) as (executor, description, slots):
+            result = run_sweep(parse_spec(data, tmp_path / "spec.yaml"), tmp_path / name, executor, slots,
+                               description, identity=identity)  # fmt: skip
+        assert (result.total, result.computed, result.failed) == (4, 4, 0)
+        timing = [*TIMING, "solver_time_s"]  # the wall times; everything else must match
+        tables[name] = pl.read_parquet(tmp_path / name / "results.parquet").drop(timing).sort("key")
+    assert tables["one"]["solver_status"].to_list() == ["Solve_Succeeded"] * 4
+    assert tables["two"].equals(tables["one"])
+    assert tables["reversed"].equals(tables["one"])

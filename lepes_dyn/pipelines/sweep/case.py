@@ -226,7 +226,10 @@ def _gait_run(inputs: Mapping[str, Any], folder: Path) -> tuple[Any, CaseContext
         if designed_assist(inputs):
             ocp = _designed_ocp(params, ocp, ctx)
         if ocp is not None:
-            return run_optimal(lm, gait, ocp), ctx
+            # A worker's later cases of the same structure reuse this one's IPOPT solver. Not with designed
+            # assistance: that NLP has optima close in cost, and the reusable NLP's rounding (not its solution)
+            # led IPOPT to another one (the wearer's RMS reduction 43.0 % against lepes gait's 43.7 %).
+            return run_optimal(lm, gait, replace(ocp, reuse=ocp.assist is None)), ctx
         return run_builtin(lm, gait, distribution), ctx
     files = {role: folder / name for role, name in trial["files"].items()}
     run = run_measured(
