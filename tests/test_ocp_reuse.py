@@ -106,3 +106,16 @@ def test_the_digest_is_the_structure_not_the_numbers():
     }
     assert digests["payload_fast"] == digests["base"]
     assert len({digests[k] for k in ("base", "wearer", "nodes", "weight")}) == 4
+
+
+def test_the_cache_keeps_the_most_recently_used_solvers(empty_cache, monkeypatch):
+    """At most SOLVER_CACHE solvers per thread; a solver used again outlives one used once before it."""
+    monkeypatch.setattr(problem_module, "SOLVER_CACHE", 2)
+    exo, wearer = _model(), _model(wearer_mass=75.0)
+    _, a = _solve(exo)
+    _, b = _solve(wearer)
+    assert b.digest != a.digest
+    _solve(exo)  # a is now the most recently used
+    _, c = _solve(exo, replace(REUSE, nodes=NODES + 4))
+    kept = {key[0] for key in problem_module._SOLVERS.__dict__["by_key"]}
+    assert kept == {a.digest, c.digest}  # b, used once before a again, went

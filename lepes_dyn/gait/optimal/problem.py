@@ -189,15 +189,18 @@ class Problem:
             return ca.nlpsol("lepes_ocp", "ipopt", self.nlp, opts)
         key = (self.digest, mu_strategy, max_iter, self.tol)
         cache: dict[tuple[str, str, int, float], ca.Function] = _SOLVERS.__dict__.setdefault("by_key", {})
-        if key not in cache:
-            while len(cache) >= SOLVER_CACHE:  # the oldest first: a sweep's cases come by structure
+        if key in cache:
+            cache[key] = cache.pop(key)  # now the most recently used
+        else:
+            while len(cache) >= SOLVER_CACHE:  # the least recently used goes
                 cache.pop(next(iter(cache)))
             cache[key] = ca.nlpsol("lepes_ocp", "ipopt", self.nlp, opts)
         return cache[key]
 
 
-SOLVER_CACHE = 4
-"""Solvers kept per thread (a few hundred MB at most: the largest, 200 knots, is tens of MB)."""
+SOLVER_CACHE = 2
+"""Solvers kept per thread: a sweep's structures are few (with and without a wearer), and each costs memory
+(measured: 60-80 MB at 50 knots, 170 MB at 100)."""
 _SOLVERS = threading.local()  # per thread: a solver's stats() are those of its last call
 
 
