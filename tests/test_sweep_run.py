@@ -439,7 +439,8 @@ def test_an_optimal_gait_case_equals_lepes_gait_method_optimal(tmp_path):
 def test_optimal_cases_give_the_same_table_whichever_worker_solved_what_before(tmp_path, identity):
     """Optimal-gait cases reuse a worker's IPOPT solver across cases of one structure (``OCPOptions.reuse``):
     one worker runs all four cases on one solver, two workers each build their own and take the cases in
-    whatever order they free up, and one worker takes them in the reverse order (the axes' values reversed).
+    whatever order they free up, one worker takes them in the reverse order (the axes' values reversed), and a
+    resume recomputes two lost cases in a new worker.
     The tables are identical to the last bit: a reused solver gives what a fresh one gives
     (tests/test_ocp_reuse.py)."""
     axes = {"cadence": [100, 110], "payload": [0, 10]}
@@ -456,3 +457,14 @@ def test_optimal_cases_give_the_same_table_whichever_worker_solved_what_before(t
     assert tables["one"]["solver_status"].to_list() == ["Solve_Succeeded"] * 4
     assert tables["two"].equals(tables["one"])
     assert tables["reversed"].equals(tables["one"])
+    # a resume: two cases lost, recomputed by a new worker whose solver the first of them builds
+    lost = sorted(_cases(tmp_path / "one"))[:2]
+    for name in lost:
+        (tmp_path / "one" / "cases" / name).unlink()
+    data = {"fixed": {"method": "optimal", "nodes": 20}, "axes": axes}
+    with open_executor(workers=1) as (executor, description, slots):
+        result = run_sweep(parse_spec(data, tmp_path / "spec.yaml"), tmp_path / "one", executor, slots,
+                           description, identity=identity)  # fmt: skip
+    assert (result.total, result.computed) == (4, 2)
+    resumed = pl.read_parquet(tmp_path / "one" / "results.parquet").drop([*TIMING, "solver_time_s"]).sort("key")
+    assert resumed.equals(tables["one"])
