@@ -108,23 +108,27 @@ def periodic_temperature(
     """
     i2 = np.nan_to_num(np.asarray(current, dtype=float)) ** 2
     dt = np.asarray(dt, dtype=float)
-    # x_{k+1} = A_k x_k + c_k with the loss a_k + b_k T_w folded into A_k
+    # x_{k+1} = A_k x_k + c_k with the loss a_k + b_k T_w folded into A_k. A_k and c_k for every sample at
+    # once (elementwise, so the same numbers as one sample at a time); the products of A_k in order.
+    steps_dt, which = np.unique(dt, return_inverse=True)
+    mats = [_step_matrices(round(float(s), 12), rth_wh, rth_ha, tau_w, tau_h) for s in steps_dt]
+    shapes = ((2, 2), (2,), (2,))
+    phi, g_p, g_a = (np.array([m[j] for m in mats]).reshape(-1, *sh)[which] for j, sh in enumerate(shapes))
+    a_k = r25 * i2 * (1.0 - ALPHA_CU * T_REF)
+    b_k = r25 * i2 * ALPHA_CU
+    big_a = phi + g_p[:, :, None] * np.stack([b_k, np.zeros_like(b_k)], axis=1)[:, None, :]
+    c = g_p * a_k[:, None] + g_a * ambient
+    steps = list(zip(big_a, c, strict=True))
     m, d = np.eye(2), np.zeros(2)
-    steps = []
-    for k in range(len(i2)):
-        phi, g_p, g_a = _step_matrices(round(float(dt[k]), 12), rth_wh, rth_ha, tau_w, tau_h)
-        a_k = r25 * i2[k] * (1.0 - ALPHA_CU * T_REF)
-        b_k = r25 * i2[k] * ALPHA_CU
-        big_a = phi + np.outer(g_p, [b_k, 0.0])
-        c = g_p * a_k + g_a * ambient
-        steps.append((big_a, c))
-        m, d = big_a @ m, big_a @ d + c
+    for a, ck in steps:
+        m, d = a @ m, a @ d + ck
     if np.max(np.abs(np.linalg.eigvals(m))) >= 1.0:
         inf = np.full(len(i2), np.inf)
         return ThermalResult(inf, inf, inf)
     x = np.linalg.solve(np.eye(2) - m, d)
-    tw, th = np.empty(len(i2)), np.empty(len(i2))
-    for k, (big_a, c) in enumerate(steps):
-        tw[k], th[k] = x
-        x = big_a @ x + c
+    start = np.empty((len(i2), 2))  # each sample's start (T_w, T_h)
+    for k, (a, ck) in enumerate(steps):
+        start[k] = x
+        x = a @ x + ck
+    tw, th = start[:, 0].copy(), start[:, 1].copy()
     return ThermalResult(tw, th, resistance_at(r25, tw))
