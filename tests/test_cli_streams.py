@@ -41,7 +41,10 @@ def test_concurrent_run_fails_at_once_and_sigterm_leaves_the_old_set(tmp_path):
     out.mkdir()
     (out / "gait.csv").write_text("old")
     before = listing(tmp_path)
-    first = lepes("gait", "--method", "task", "--samples", "20000", "-o", str(out), cwd=tmp_path)
+    # The most samples the task generator takes (about 20 s of CPU here): the run must still be going when the
+    # SIGTERM comes, after the second run's start-up and refusal. With 20 000 samples (9 s) it once finished first
+    # under CI's load.
+    first = lepes("gait", "--method", "task", "--samples", "100000", "-o", str(out), cwd=tmp_path)
     wait_for(tmp_path / ".out.lock", first)
     second = lepes("gait", "--samples", "20", "-o", str(out), cwd=tmp_path)
     _, err = second.communicate(timeout=120)
@@ -49,6 +52,7 @@ def test_concurrent_run_fails_at_once_and_sigterm_leaves_the_old_set(tmp_path):
     assert err == f"lepes: error: {out}: cannot write the output: another lepes run (pid {first.pid}) is writing it " \
         "now: wait for it or choose another output\n"  # fmt: skip
     time.sleep(0.5)
+    assert first.poll() is None, "the first run ended before the SIGTERM: the test would not test it"
     first.send_signal(signal.SIGTERM)
     _, err = first.communicate(timeout=120)
     assert (first.returncode, err) == (143, "lepes: terminated\n")
@@ -143,7 +147,7 @@ def test_stdin_redirected_from_the_output_is_refused(tmp_path):
 
 def test_sigint_exits_130_and_leaves_nothing(tmp_path):
     before = listing(tmp_path)
-    proc = lepes("gait", "--method", "task", "--samples", "20000", "-o", str(tmp_path / "new" / "out"), cwd=tmp_path)
+    proc = lepes("gait", "--method", "task", "--samples", "100000", "-o", str(tmp_path / "new" / "out"), cwd=tmp_path)
     wait_for(tmp_path / "new" / ".out.lock", proc)
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
