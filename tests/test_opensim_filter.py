@@ -87,3 +87,24 @@ def test_unfiltered_and_bad_cutoff():
         opensim_coordinates(t, y, -1.0)
     with pytest.raises(InputError, match="5 samples are too few"):
         opensim_coordinates(t[:5], y[:5], 6.0)
+
+
+def test_the_splines_do_not_import_scipy_signal():
+    """lepes gait supersamples gait.mot with natural_quintic; scipy.signal (0.4-0.8 s of imports, with the
+    scipy.stats it pulls in) is only for the filter, so the gait pipeline's modules must not load it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "import lepes_cli.gait, lepes_dyn.pipelines.gait.write, lepes_dyn.pipelines.id.human\n"
+        "from lepes_dyn.motion.opensim_filter import natural_quintic\n"
+        "t = np.linspace(0.0, 1.0, 12)\n"
+        "natural_quintic(t, np.sin(t))(0.5)\n"
+        "assert 'scipy.signal' not in sys.modules, 'scipy.signal was imported'\n"
+        "from lepes_dyn.motion.opensim_filter import opensim_iir\n"
+        "opensim_iir(np.ones((8, 1)), 0.01, 6.0)\n"
+        "assert 'scipy.signal' in sys.modules\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr

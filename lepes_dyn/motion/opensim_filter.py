@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
-from scipy.signal import butter, lfilter, lfiltic
 
 from ..core.errors import InputError
 
@@ -61,6 +60,10 @@ def opensim_iir(y: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
     """
     fs = 1.0 / dt
     fc = min(cutoff_hz, 0.49 * fs) if cutoff_hz >= 0.5 * fs else cutoff_hz
+    # scipy.signal (with the scipy.stats it pulls in) takes 0.4-0.8 s to import, and lepes gait needs only
+    # this module's splines (gait.mot's supersampling): imported where the filter runs
+    from scipy.signal import butter, lfilter, lfiltic
+
     b, a = butter(3, fc, btype="low", fs=fs)
 
     def one_pass(x: np.ndarray) -> np.ndarray:
