@@ -16,9 +16,11 @@ A knot belongs to the interval before it and the one after; its contact rows com
   degrees of freedom) and left out, so that the rows stay independent;
 - a height row z = 0 at the knot where a point's contact starts (touch-down). From there on the
   position is carried by the velocity rows through the collocation (index reduction): what it
-  drifts between and at the knots is the scheme's error, reported (micrometres at 50 nodes);
-- the acceleration level ``J_c a + Jdot_c v = 0`` is not imposed but penalised
-  (:class:`~lepes_dyn.gait.optimal.options.Weights` ``contact_acc``): imposed at every knot together
+  drifts between and at the knots is the scheme's error, reported (0.1-0.3 mm at 50 nodes on the
+  defaults, up to 2 mm at 70 steps/min with a wearer: docs/gait.md, Limitations);
+- the acceleration level ``J_c a + Jdot_c v = 0`` is not imposed; it can be penalised
+  (:class:`~lepes_dyn.gait.optimal.options.Weights` ``contact_acc``, 0 by default, so that only the
+  smoothness terms damp the alternating mode these rows leave free). Imposed at every knot together
   with the velocity rows it over-determined the cubic (the 75 kg wearer's tracking error rose from
   2.7 to 11 degrees, its hip peak 6-fold); imposed instead of them, the points crept at up to
   24 mm/s (measured);

@@ -100,7 +100,7 @@ class Weights:
         contact_acc: The classical accelerations of the contact points on the ground at the knots,
             ``(a_p / a_ref)^2`` with a_ref = :data:`ACC_REF`, summed over the rows and averaged over the knots
             (:mod:`lepes_dyn.gait.optimal.problem`: the contacts are held at velocity level, their acceleration
-            is penalised).
+            penalised only with a weight above 0; the default 0 leaves it to the smoothness terms).
     """
 
     joints: float = 1.0

@@ -33,7 +33,7 @@ Constraints (every knot, the wrap included; knot N is knot 0 one stride on: ``q_
   weights ``w_k = (h_{k-1} + h_k) / 2``, so the weighted mean ground force is M g (vertical) and 0
   (horizontal) to round-off;
 - contacts per :mod:`lepes_dyn.gait.optimal.mesh`: ``J_c v = 0`` of every point on the ground, height
-  zero at its touch-down, force zero at touch-down and lift-off (``J_c a + Jdot_c v`` penalised in the
+  zero at its touch-down, force zero at touch-down and lift-off (``J_c a + Jdot_c v`` penalisable in the
   objective, not imposed: the mesh module says why);
 - ``Fz >= 0`` (bound), ``|Fx| <= mu Fz`` at every loaded point; heel and toe of a foot off the
   ground at least the swing clearance profile;
