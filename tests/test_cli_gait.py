@@ -278,3 +278,24 @@ def test_samples_without_contact_forces_leave_grf_mot_out_and_say_so(tmp_path):
     meta = json.loads((out / "gait.json").read_text())
     assert meta["opensim_files_not_written"]["files"] == ["grf.mot", "grf.xml"]
     assert meta["opensim_files_not_written"]["why"].startswith(why)
+
+
+def test_knots_below_the_ground_are_warned_with_the_files_own_count(tmp_path):
+    """At 30 nodes the stance rows' alternating mode takes points in contact more than 1 mm below the ground
+    (docs/gait.md, Limitations): stderr says how many knots are check:ground, as many as gait.csv's status
+    column holds, and the contact height gait.json reports; the default run (above) says nothing of it."""
+    res = CliRunner().invoke(app, ["gait", "-o", str(tmp_path / "g"), "--nodes", "30", "-q"])
+    assert res.exit_code == 0, res.output
+    with open(tmp_path / "g" / "gait.csv") as fh:
+        status = [row["status"] for row in csv.DictReader(fh)]
+    bad = sum("ground" in s.removeprefix("check:").split("+") for s in status)
+    height = json.loads((tmp_path / "g" / "gait.json").read_text())["contact_point_height_max_m"]
+    said = [ln for ln in res.stderr.splitlines() if "check:ground" in ln]
+    assert bad > 0 and height > 1e-3  # the case shows the mode (else the test would test nothing)
+    assert len(said) == 1 and said[0].startswith(f"lepes: warning: {bad} of 30 knots are check:ground ("), said
+    assert f"at most {1000 * height:.2f} mm off the ground: the stance rows hold the contact velocity" in said[0]
+
+
+def test_the_default_run_has_no_ground_warning(default_run):
+    _, result = default_run
+    assert "check:ground" not in result.stderr

@@ -59,6 +59,27 @@ def _spans(pct: list[float]) -> str:
     return f"{pct[0]:.1f}..{pct[-1]:.1f}"
 
 
+def ground_warning(say: Out, counts: dict[str, int], nodes: int, contact_height_m: float) -> None:
+    """A warning when knots failed ``check:ground``: a point in contact more than 1 mm off the ground (the
+    stance rows' alternating mode on a coarse mesh, docs/gait.md, Limitations) or a swing point below it."""
+    from lepes_dyn.gait.optimal.report import TOL_DRIFT, TOL_GROUND
+
+    bad = sum(n for status, n in counts.items() if "ground" in status.removeprefix("check:").split("+"))
+    if not bad:
+        return
+    text = (
+        f"{bad} of {nodes} knots are check:ground (a foot point below the ground beyond {1000 * TOL_DRIFT:g} mm "
+        f"in contact or {TOL_GROUND:g} m off it); the points in contact are at most "
+        f"{1000 * contact_height_m:.2f} mm off the ground"
+    )
+    if contact_height_m > TOL_DRIFT:
+        text += (
+            ": the stance rows hold the contact velocity, not its acceleration, and on a coarse mesh the height "
+            "steps up and down from knot to knot (docs/gait.md, Limitations); more --nodes shrink it"
+        )
+    say.warn(text)
+
+
 def report(say: Out, run: GaitRun, params) -> None:
     """The optimal cycle's report: solver, tracking, forces, the Pinocchio check, statuses, the summary."""
     from lepes_dyn.pipelines.gait.result import reported_rows
@@ -126,6 +147,7 @@ def report(say: Out, run: GaitRun, params) -> None:
             f"velocity {1000 * c['velocity_m_s']:.2f} mm/s, acceleration {c['acceleration_m_s2']:.2f} m/s^2"
         )
     say.line(status_line(info.status_counts or {}))
+    ground_warning(say, info.status_counts or {}, s.nodes, o.contact_point_height_max_m)
     if designed is not None:
         assist_lines(say, designed)
     trunk_line(say, info.trunk)
